@@ -6,15 +6,17 @@ overlap in r < 22.5 mm, 3 mm < z < 58 mm inside a 50 mm steel tube on a steel pl
 for ``--steps`` steps of 3 us. Hertz-Mindlin with LIGGGHTS' ``epsd2`` rolling model in both
 codes (the tube is LIGGGHTS' ``zcylinder`` primitive, as our CylinderShell). Prints JSON with
 particle-steps per second for 1 and 2 numba threads, LIGGGHTS on 1 (and 2 MPI) cores, and the
-ratios.
+ratios, with the 2-thread speed-up this machine gives a kernel with nothing to share
+(``machine_ceiling_2_threads``): on a shared or hyperthreaded VM it is the bound for any code.
 
-    python benchmarks/bench_dem.py [--steps 20000] [--no-liggghts]
+    python benchmarks/bench_dem.py [--steps 20000] [--repeats 2] [--no-liggghts]
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import re
 import shutil
@@ -23,7 +25,9 @@ import sys
 import tempfile
 import time
 
+import numba
 import numpy as np
+from numba import njit, prange
 
 import dem
 
@@ -46,6 +50,35 @@ def build(threads, rolling="epsd2"):
     return sim
 
 
+@njit(parallel=True, cache=True)
+def _ceiling_kernel(x, nsteps, work):
+    """Perfectly parallel arithmetic of the engine's shape: a step loop around a prange over
+    2000 items, each a chain of multiply-adds on its own slot (no shared data)."""
+    for _ in range(nsteps):
+        for i in prange(x.shape[0]):
+            a = x[i]
+            for _k in range(work):
+                a = a * 0.999999 + 1e-7
+            x[i] = a
+
+
+def machine_ceiling(steps=2000, work=200):
+    """Speed-up with 2 threads that this machine gives a kernel with nothing to share.
+
+    On a VM whose two vCPUs are hyperthreads of one core, or whose host is overcommitted, this
+    is well below 2 and bounds what any engine can show here; measured beside the engine so
+    that both see the same machine."""
+    x = np.ones(N)
+    sec = {}
+    for th in (1, 2, 1, 2):
+        numba.set_num_threads(th)
+        _ceiling_kernel(x, 1, work)
+        t = time.perf_counter()
+        _ceiling_kernel(x, steps, work)
+        sec[th] = min(sec.get(th, math.inf), time.perf_counter() - t)
+    return sec[1] / sec[2]
+
+
 def bench_dem(threads, steps):
     sim = build(threads)
     t = time.perf_counter()
@@ -53,7 +86,7 @@ def bench_dem(threads, steps):
     el = time.perf_counter() - t
     return {"threads": threads, "steps": steps, "seconds": el,
             "particle_steps_per_s": N * steps / el,
-            "contacts_at_end": int(np.count_nonzero(sim._pact)),
+            "contacts_at_end": sim.contact_count(),
             "kinetic_energy_end": sim.kinetic_energy()}
 
 
@@ -125,16 +158,25 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=20000)
     ap.add_argument("--no-liggghts", action="store_true")
+    ap.add_argument("--repeats", type=int, default=2,
+                    help="runs per thread count, alternating; the best is kept")
     args = ap.parse_args(argv)
     out = {"particles": N, "radius": R, "dt": DT, "steps": args.steps,
            "model": "hertz-mindlin + epsd2", "cpu_count": os.cpu_count(),
            "versions": {"dem": dem.__version__}}
+    out["machine_ceiling_2_threads"] = machine_ceiling()
     res = {}
-    for th in (1, 2):
-        res[str(th)] = bench_dem(th, args.steps)
+    for _ in range(args.repeats):  # alternate, keep the best of each: the host's load drifts
+        for th in (1, 2):
+            r = bench_dem(th, args.steps)
+            best = res.get(str(th))
+            if best is None or r["particle_steps_per_s"] > best["particle_steps_per_s"]:
+                res[str(th)] = r
     out["dem"] = res
     out["dem_speedup_2_threads"] = (res["2"]["particle_steps_per_s"]
                                     / res["1"]["particle_steps_per_s"])
+    out["dem_speedup_over_machine_ceiling"] = (out["dem_speedup_2_threads"]
+                                               / out["machine_ceiling_2_threads"])
     if not args.no_liggghts:
         skin = build(1).skin
         lig = {str(n): bench_liggghts(n, args.steps, skin) for n in (1, 2)}
@@ -146,6 +188,8 @@ def main(argv=None):
                 out["ratio_dem1_over_liggghts1"] = (res["1"]["particle_steps_per_s"]
                                                     / lig["1"]["particle_steps_per_s"])
             if lig["2"] and "particle_steps_per_s" in lig["2"]:
+                out["liggghts_speedup_2_ranks"] = (lig["2"]["particle_steps_per_s"]
+                                                   / lig["1"]["particle_steps_per_s"])
                 out["ratio_dem2_over_liggghts2"] = (res["2"]["particle_steps_per_s"]
                                                     / lig["2"]["particle_steps_per_s"])
     json.dump(out, sys.stdout, indent=2)

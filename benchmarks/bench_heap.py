@@ -8,7 +8,8 @@ runs it with one equivalent sphere per seed (about 15 minutes on one core).
 Prints JSON: per case the wall seconds, simulated seconds, step count and the angle from the
 particles, on the renders and by the LIGGGHTS peers' silhouette method.
 
-    python benchmarks/bench_heap.py [--full] [--full-shape table1|sphere] [--seed 0]
+    python benchmarks/bench_heap.py [--full] [--full-shape table1|sphere]
+        [--spheres-per-clump N] [--settle S] [--threads N] [--save STATE.npz] [--seed 0]
 """
 
 from __future__ import annotations
@@ -22,12 +23,20 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 
 
-def _case(name, vt):
+def _report(phase, t, info):
+    print(f"{time.strftime('%H:%M:%S')} {phase} t={t:.3f} s bodies={info['bodies']} "
+          f"ke={info['kinetic_energy']:.3g} J", file=sys.stderr, flush=True)
+
+
+def _case(name, vt, save=None):
     from reposekit import heap, scenarios
 
     t0 = time.perf_counter()
-    run = vt.run()
+    run = vt.run(progress=_report)  # a line per 1 % of each phase on stderr
     wall = time.perf_counter() - t0
+    if save is not None:  # the final state, to look at again without the hours of running
+        Path(save).parent.mkdir(parents=True, exist_ok=True)
+        run.sim.save(save)
     views = [scenarios.render_and_measure(run.positions, run.radii, run.body, azimuth=az)[1]
              for az in (0.0, 45.0, 90.0, 135.0)]
     rendered = [v["mean_deg"] for v in views if v.get("mean_deg") is not None]
@@ -49,6 +58,14 @@ def main(argv=None) -> int:
     p.add_argument("--full", action="store_true", help="also run the paper's full case")
     p.add_argument("--full-shape", choices=("table1", "sphere"), default="table1",
                    help="seed shape of the full case (default: the Table 1 clumps)")
+    p.add_argument("--spheres-per-clump", type=int, default=None,
+                   help="spheres filling each seed of the full case (default: the parameter "
+                        "file's 10)")
+    p.add_argument("--settle", type=float, default=1.0,
+                   help="fixed settling time after the fill and after the lift, s (default 1)")
+    p.add_argument("--threads", type=int, default=None,
+                   help="numba threads (default: the parameter file's, 1)")
+    p.add_argument("--save", metavar="STATE.npz", help="save the full case's final state")
     p.add_argument("--seed", type=int, default=0)
     args = p.parse_args(argv)
 
@@ -61,14 +78,21 @@ def main(argv=None) -> int:
     out["cases"].append(_case("reduced", scenarios.reduced_cylinder_lift(seed=args.seed)))
     if args.full:
         params = load_params(REPO / "docs" / "examples" / "paper_optimum.toml")
-        # fixed settling times (1 s after the fill and after the lift), so the run has a known
-        # length: 4.8 s simulated, 1.6 million steps
-        params = params.replace("cylinder_lift", settle_time=1.0, final_settle=1.0)
+        # fixed settling times, so the run has a known length: with 1 s after the fill and
+        # after the lift, 4.8 s simulated, 1.6 million steps
+        params = params.replace("cylinder_lift", settle_time=args.settle,
+                                final_settle=args.settle)
         if args.full_shape == "sphere":
             params = params.replace("shape", model="sphere")
+        elif args.spheres_per_clump is not None:
+            params = params.replace("shape", spheres_per_clump=args.spheres_per_clump)
+        if args.threads is not None:
+            params = params.replace("run", threads=args.threads)
         case = _case(f"paper-optimum-{args.full_shape}",
-                     scenarios.cylinder_lift(params, seed=args.seed))
+                     scenarios.cylinder_lift(params, seed=args.seed), save=args.save)
         case["paper_angle_deg"] = 27.56
+        case["settle_s"] = args.settle
+        case["spheres_per_clump"] = params.shape.spheres_per_clump
         out["cases"].append(case)
     json.dump(out, sys.stdout, indent=2)
     print()

@@ -6,10 +6,10 @@ returns early when the neighbour list needs rebuilding (status 1). Each step is
 1. kick + drift (``prange`` over bodies): ``v += F dt/2m``, ``L += T dt/2``, ``x += v dt``, the
    orientation of clumps by a midpoint quaternion update with ``w = R I^-1 R^T L`` (full body
    inertia in its principal frame), then the world positions of the member spheres;
-2. pair forces (``prange`` over the pair list): each pair's force and the torques on both
-   spheres go into that pair's own slots, with its contact history;
-3. gather + kick (``prange`` over bodies): each body sums, over its spheres, the pair slots in
-   the fixed order of the sphere's pair list and its wall contacts, then kicks again.
+2. pair forces (``prange`` over the pair list): each pair writes the force and torque on each
+   of its two spheres into that sphere's slot for the pair (``sout``), and its contact history;
+3. gather + kick (``prange`` over bodies): each body sums its spheres' slot blocks, in their
+   fixed order, and its wall contacts, then kicks again.
 
 Nothing is summed by two threads into one place, so the result is bit-identical for the same
 input whatever the thread count. State arrays are structure-of-arrays, allocated by
@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 from numba import njit, prange
 
 from dem.contact.normal import hertz_normal, hertz_stiffness
@@ -39,6 +38,10 @@ from dem.quaternion import quat_matrix, quat_rotate_by
 from dem.walls import wall_contact, wall_offset, wall_velocity
 
 N_HIST = 6  # tangential spring (3) + rolling spring torque (3)
+# A slot row: force on the sphere (0-2), torque about its centre (3-5), EDEM rolling magnitude,
+# padding to 64 bytes, so that the gather reads a sphere's block as whole cache lines.
+N_SLOT = 8
+S_ROLL = 6
 STATUS_DONE, STATUS_REBUILD = 0, 1
 
 
@@ -115,8 +118,8 @@ def place_all_spheres(bx, bq, bsph, bfirst, sx, soff):
 
 
 @njit(cache=True, inline="always")
-def _pair(p, dt, pi, pj, phist, pf, pti, ptj, pmr, pact, povl, sx, sr, smat, sbody, bx, bv,
-          bw, bm, tab, rolling, limit_force):
+def _pair(p, dt, pi, pj, pslot, phist, sout, pact, povl, sx, sr, smat, sbody, bx, bv, bw, bm,
+          tab, rolling, limit_force):
     i = pi[p]
     j = pj[p]
     d0 = sx[j, 0] - sx[i, 0]
@@ -127,10 +130,13 @@ def _pair(p, dt, pi, pj, phist, pf, pti, ptj, pmr, pact, povl, sx, sr, smat, sbo
     rs = ri + rj
     dist2 = d0 * d0 + d1 * d1 + d2 * d2
     if dist2 >= rs * rs:
-        if pact[p]:
+        if pact[p]:  # just separated: forget the history, empty both slots
             pact[p] = 0
-            for h in range(6):
+            for h in range(N_HIST):
                 phist[p, h] = 0.0
+            for c in range(N_SLOT):
+                sout[pslot[p, 0], c] = 0.0
+                sout[pslot[p, 1], c] = 0.0
         return
     pact[p] = 1
     dist = math.sqrt(dist2)
@@ -175,7 +181,6 @@ def _pair(p, dt, pi, pj, phist, pf, pti, ptj, pmr, pact, povl, sx, sr, smat, sbo
     F0 = -fn * n0 + f0
     F1 = -fn * n1 + f1
     F2 = -fn * n2 + f2
-    pf[p, 0], pf[p, 1], pf[p, 2] = F0, F1, F2
     # torques about each sphere centre: lever +li n for i, -lj n for j (force -F)
     t0 = n1 * F2 - n2 * F1
     t1 = n2 * F0 - n0 * F2
@@ -183,11 +188,11 @@ def _pair(p, dt, pi, pj, phist, pf, pti, ptj, pmr, pact, povl, sx, sr, smat, sbo
     ti0, ti1, ti2 = li * t0, li * t1, li * t2
     tj0, tj1, tj2 = lj * t0, lj * t1, lj * t2
     mur = tab[ma, mb, P_MUR]
-    pmr[p, 0] = 0.0
-    pmr[p, 1] = 0.0
+    mri = 0.0
+    mrj = 0.0
     if rolling == ROLLING_EDEM:
-        pmr[p, 0] = rolling_edem(mur, fn, li)
-        pmr[p, 1] = rolling_edem(mur, fn, lj)
+        mri = rolling_edem(mur, fn, li)
+        mrj = rolling_edem(mur, fn, lj)
     elif rolling != 0:
         w0 = bw[bi, 0] - bw[bj, 0]
         w1 = bw[bi, 1] - bw[bj, 1]
@@ -210,8 +215,14 @@ def _pair(p, dt, pi, pj, phist, pf, pti, ptj, pmr, pact, povl, sx, sr, smat, sbo
         tj0 += r0
         tj1 += r1
         tj2 += r2
-    pti[p, 0], pti[p, 1], pti[p, 2] = ti0, ti1, ti2
-    ptj[p, 0], ptj[p, 1], ptj[p, 2] = tj0, tj1, tj2
+    k = pslot[p, 0]
+    sout[k, 0], sout[k, 1], sout[k, 2] = F0, F1, F2
+    sout[k, 3], sout[k, 4], sout[k, 5] = ti0, ti1, ti2
+    sout[k, S_ROLL] = mri
+    k = pslot[p, 1]
+    sout[k, 0], sout[k, 1], sout[k, 2] = -F0, -F1, -F2
+    sout[k, 3], sout[k, 4], sout[k, 5] = tj0, tj1, tj2
+    sout[k, S_ROLL] = mrj
 
 
 @njit(cache=True, inline="always")
@@ -293,7 +304,7 @@ def _wall(s, w, t, dt, b, sx, sr, smat, bx, bv, bw, bm, wtype, wgeom, wmot, wmat
 def run_chunk(nsteps, t0, dt, gravity, skin,
               bx, bv, bL, bw, bq, bm, binv, bsph, bF, bT, broll, bfirst,
               sx, soff, sr, smat, sbody, xbuild,
-              pi, pj, phist, pf, pti, ptj, pmr, pact, povl, sp_start, sp_list,
+              pi, pj, pslot, phist, sout, pact, povl, sp_start,
               wtype, wgeom, wmot, wmat, whist, wf, wc, wt, wovl, wnear, wbuild,
               tab, rolling, limit_force):
     """Advance up to ``nsteps`` steps from time ``t0``; returns ``(steps_done, status)``.
@@ -332,8 +343,8 @@ def run_chunk(nsteps, t0, dt, gravity, skin,
         t = t0 + (step + 1) * dt
         # 2. pair forces
         for p in prange(npair):
-            _pair(p, dt, pi, pj, phist, pf, pti, ptj, pmr, pact, povl, sx, sr, smat, sbody, bx,
-                  bv, bw, bm, tab, rolling, limit_force)
+            _pair(p, dt, pi, pj, pslot, phist, sout, pact, povl, sx, sr, smat, sbody, bx, bv, bw,
+                  bm, tab, rolling, limit_force)
         # 3. gather in fixed order + kick
         for b in prange(nb):
             F0 = bm[b] * gravity[0]
@@ -350,27 +361,14 @@ def run_chunk(nsteps, t0, dt, gravity, skin,
                 ts0 = 0.0
                 ts1 = 0.0
                 ts2 = 0.0
-                for k in range(sp_start[s], sp_start[s + 1]):
-                    e = sp_list[k]
-                    p = e >> 1
-                    if pact[p] == 0:
-                        continue
-                    if e & 1 == 0:
-                        fs0 += pf[p, 0]
-                        fs1 += pf[p, 1]
-                        fs2 += pf[p, 2]
-                        ts0 += pti[p, 0]
-                        ts1 += pti[p, 1]
-                        ts2 += pti[p, 2]
-                        mr += pmr[p, 0]
-                    else:
-                        fs0 -= pf[p, 0]
-                        fs1 -= pf[p, 1]
-                        fs2 -= pf[p, 2]
-                        ts0 += ptj[p, 0]
-                        ts1 += ptj[p, 1]
-                        ts2 += ptj[p, 2]
-                        mr += pmr[p, 1]
+                for k in range(sp_start[s], sp_start[s + 1]):  # empty slots hold zeros
+                    fs0 += sout[k, 0]
+                    fs1 += sout[k, 1]
+                    fs2 += sout[k, 2]
+                    ts0 += sout[k, 3]
+                    ts1 += sout[k, 4]
+                    ts2 += sout[k, 5]
+                    mr += sout[k, S_ROLL]
                 for w in range(nw):
                     if wnear[s, w] == 0:
                         continue
@@ -424,10 +422,3 @@ def kinetic_energy(bv, bL, bw, bm):
         e += 0.5 * bm[b] * (bv[b, 0] ** 2 + bv[b, 1] ** 2 + bv[b, 2] ** 2)
         e += 0.5 * (bL[b, 0] * bw[b, 0] + bL[b, 1] * bw[b, 1] + bL[b, 2] * bw[b, 2])
     return e
-
-
-def empty_pairs():
-    """Pair-list arrays of an empty list (shapes the kernel expects)."""
-    z = np.zeros(0, np.int64)
-    return dict(pi=z, pj=z.copy(), keys=z.copy(), phist=np.zeros((0, N_HIST)),
-                sp_start=np.zeros(1, np.int64), sp_list=z.copy())

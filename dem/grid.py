@@ -5,8 +5,10 @@ it stays valid until some sphere has moved ``0.4 skin`` (checked by the engine e
 is rebuilt only every few tens of steps, in O(N) by a counting sort of the spheres into cells at
 least ``2 r_max + skin`` wide. Pairs are keyed by ``i * 2**32 + j`` and sorted, so the contact
 history (tangential spring, rolling spring) of the old list is found again by binary search.
-Each sphere also gets the list of its pairs in increasing order (CSR, ``pair * 2 + side``), which
-the force gather walks in a fixed order: no atomics, results independent of the thread count.
+Each sphere also gets a block of slots, one per pair it is in, in increasing pair order (CSR:
+``sp_start``; ``pslot[p]`` the slots of pair ``p`` for its sphere i and its sphere j). The pair
+loop writes each side's force and torque into its slot, and the gather sums a sphere's block in
+order: contiguous reads, no atomics, results independent of the thread count.
 """
 
 from __future__ import annotations
@@ -21,13 +23,14 @@ KEY_SHIFT = np.int64(1) << np.int64(32)
 def build_pairs(sx, sr, sbody, skin, old_keys, old_hist):
     """Pair list of spheres ``sx (n, 3)``, radii ``sr`` and body ids ``sbody``.
 
-    Returns ``(pi, pj, keys, hist, sp_start, sp_list)``.
+    Returns ``(pi, pj, keys, hist, sp_start, pslot)``.
     """
     n = sx.shape[0]
     nh = old_hist.shape[1]
     if n == 0:
         e = np.zeros(0, np.int64)
-        return e, e.copy(), e.copy(), np.zeros((0, nh)), np.zeros(1, np.int64), e.copy()
+        return (e, e.copy(), e.copy(), np.zeros((0, nh)), np.zeros(1, np.int64),
+                np.zeros((0, 2), np.int64))
     rmax = 0.0
     lo = sx[0].copy()
     hi = sx[0].copy()
@@ -129,11 +132,11 @@ def build_pairs(sx, sr, sbody, skin, old_keys, old_hist):
         sp_start[pj[p] + 1] += 1
     for i in range(n):
         sp_start[i + 1] += sp_start[i]
-    sp_list = np.empty(2 * m, np.int64)
+    pslot = np.empty((m, 2), np.int64)
     fill2 = sp_start[:-1].copy()
     for p in range(m):
-        sp_list[fill2[pi[p]]] = 2 * p
+        pslot[p, 0] = fill2[pi[p]]
         fill2[pi[p]] += 1
-        sp_list[fill2[pj[p]]] = 2 * p + 1
+        pslot[p, 1] = fill2[pj[p]]
         fill2[pj[p]] += 1
-    return pi, pj, keys, hist, sp_start, sp_list
+    return pi, pj, keys, hist, sp_start, pslot

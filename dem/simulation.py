@@ -19,7 +19,14 @@ import numpy as np
 
 from dem import quaternion as quat
 from dem.clump import ClumpTemplate
-from dem.engine import N_HIST, STATUS_REBUILD, kinetic_energy, place_all_spheres, run_chunk
+from dem.engine import (
+    N_HIST,
+    N_SLOT,
+    STATUS_REBUILD,
+    kinetic_energy,
+    place_all_spheres,
+    run_chunk,
+)
 from dem.factory import Factory, region_from_dict
 from dem.grid import build_pairs
 from dem.materials import (
@@ -420,15 +427,12 @@ class Simulation:
 
     # ------------------------------------------------------------------ running
     def _rebuild(self):
-        pi, pj, keys, hist, sps, spl = build_pairs(self.sx, self.sr, self.sbody, self.skin,
-                                                   self._keys, self._phist)
+        pi, pj, keys, hist, sps, pslot = build_pairs(self.sx, self.sr, self.sbody, self.skin,
+                                                     self._keys, self._phist)
         self._pi, self._pj, self._keys, self._phist = pi, pj, keys, hist
-        self._sp_start, self._sp_list = sps, spl
+        self._sp_start, self._pslot = sps, pslot
         m = len(pi)
-        self._pf = np.zeros((m, 3))
-        self._pti = np.zeros((m, 3))
-        self._ptj = np.zeros((m, 3))
-        self._pmr = np.zeros((m, 2))
+        self._sout = np.zeros((2 * m, N_SLOT))
         self._pact = np.ones(m, np.int64)  # first evaluation clears stale history
         self._povl = np.zeros(m)
         self._xbuild = self.sx.copy()
@@ -445,8 +449,8 @@ class Simulation:
             self.bx, self.bv, self.bL, self.bw, self.bq, self.bm, self.binv, self.bsph, self.bF,
             self.bT, self.broll, self.bfirst,
             self.sx, self.soff, self.sr, self.smat, self.sbody, self._xbuild,
-            self._pi, self._pj, self._phist, self._pf, self._pti, self._ptj, self._pmr,
-            self._pact, self._povl, self._sp_start, self._sp_list,
+            self._pi, self._pj, self._pslot, self._phist, self._sout, self._pact, self._povl,
+            self._sp_start,
             self.wtype, self.wgeom, self.wmot, self.wmat, self.whist, self.wf, self.wc, self.wt,
             self.wovl, self._wnear, self._wbuild, self._tab, self.model.rolling_code,
             1 if self.model.limit_force else 0)
@@ -553,6 +557,12 @@ class Simulation:
     # ------------------------------------------------------------------ state
     def kinetic_energy(self):
         return float(kinetic_energy(self.bv, self.bL, self.bw, self.bm))
+
+    def contact_count(self):
+        """Sphere-sphere contacts (overlapping pairs) at the last step taken (0 before any)."""
+        if self.step_count == 0 or not hasattr(self, "_pact"):
+            return 0
+        return int(np.count_nonzero(self._pact))
 
     def sphere_positions(self):
         return self.sx.copy()

@@ -76,7 +76,10 @@ def _elastic_energy(sim):
 
 
 def test_elastic_frictionless_gas_conserves_energy():
-    sim = _sim(e=1.0, mu=0.0, gravity=(0, 0, 0))
+    # Verlet's energy error in a Hertz collision scales with dt^2: at a tenth of the Rayleigh
+    # time it is ~1e-4 of the energy, so the 0.1 % bound holds at every instant checked, not by
+    # the luck of where a chaotic trajectory happens to be at the end
+    sim = _sim(e=1.0, mu=0.0, gravity=(0, 0, 0), dt_fraction=0.1)
     _box_walls(sim, 0.0, 0.03)
     rng = np.random.default_rng(3)
     g = np.stack(np.meshgrid(*[np.arange(3)] * 3, indexing="ij"), -1).reshape(-1, 3)
@@ -84,9 +87,10 @@ def test_elastic_frictionless_gas_conserves_energy():
     sim.add_spheres(x, np.full(len(x), 0.002), material="p",
                     velocities=rng.normal(0, 0.5, (len(x), 3)))
     e0 = _elastic_energy(sim)
-    sim.run(0.2)
+    for _ in range(4):
+        sim.run(0.05)
+        assert _elastic_energy(sim) == pytest.approx(e0, rel=1e-3)
     assert sim.kinetic_energy() > 0.5 * e0  # still a gas
-    assert _elastic_energy(sim) == pytest.approx(e0, rel=1e-3)
 
 
 def test_colliding_clumps_conserve_momentum_and_angular_momentum():
