@@ -3,8 +3,9 @@
 By default the reduced heap (300 soft equivalent spheres, ``scenarios.reduced_cylinder_lift``);
 ``--full`` also runs the paper's full case (2000 seeds, the paper's optimum parameters of its
 section 3.6, ``docs/examples/paper_optimum.toml``, settling 1 s after the fill and after the
-lift), which takes hours with sphere-filled seeds and is not run in CI; ``--full-shape sphere``
-runs it with one equivalent sphere per seed (about 15 minutes on one core).
+lift), which is not run in CI: with 5 spheres per seed and 0.5 s of settling it took 50
+minutes on one core (``--spheres-per-clump 5 --settle 0.5``); ``--full-shape sphere`` runs it
+with one equivalent sphere per seed (about 15 minutes).
 Prints JSON: per case the wall seconds, simulated seconds, step count and the angle from the
 particles, on the renders and by the LIGGGHTS peers' silhouette method.
 

@@ -51,6 +51,15 @@ class DemWarning(UserWarning):
     """A setting that is likely to give wrong results (e.g. a time step too large)."""
 
 
+def _zeros_aligned(shape, align=64):
+    """Zeros whose rows start on cache-line boundaries (a 64-byte slot row then fills one line,
+    and two threads writing neighbouring rows never share a line)."""
+    n = int(np.prod(shape))
+    buf = np.zeros(n + align // 8)
+    off = (-buf.ctypes.data % align) // 8
+    return buf[off:off + n].reshape(shape)
+
+
 def _versions():
     try:
         from reposekit.io import versions
@@ -432,7 +441,7 @@ class Simulation:
         self._pi, self._pj, self._keys, self._phist = pi, pj, keys, hist
         self._sp_start, self._pslot = sps, pslot
         m = len(pi)
-        self._sout = np.zeros((2 * m, N_SLOT))
+        self._sout = _zeros_aligned((2 * m, N_SLOT))
         self._pact = np.ones(m, np.int64)  # first evaluation clears stale history
         self._povl = np.zeros(m)
         self._xbuild = self.sx.copy()

@@ -306,8 +306,10 @@ class PumpingPlate:
 
     The box spans ``0 <= x <= box_length``, ``|y| <= box_width / 2`` on the steel plate; the
     gate is its wall at ``x = box_length`` and rises at ``gate_speed``. Seeds that flow out
-    spread on the plate beyond the gate; the slope left in the box is measured. The defaults
-    leave a slope longer than ten seed lengths (about 50 mm against 4.2 mm seeds).
+    spread on the plate beyond the gate, where they pile up and carry on the slope left in the
+    box; that single slope is measured. The defaults (about 36 mm of fill) leave a slope longer
+    than ten seed lengths: 52 mm along the surface against 4.2 mm seeds in a full-size run at
+    the paper's optimum with equivalent spheres (43 deg; 38 mm horizontally).
 
     Attributes
     ----------
@@ -331,7 +333,7 @@ class PumpingPlate:
     box_length: float = 0.06
     box_width: float = 0.025
     box_height: float = 0.06
-    count: int = 4000
+    count: int = 5000
     rate: float = 4000.0
     insert_speed: float = 0.1
     gate_speed: float = 0.05

@@ -197,10 +197,13 @@ class VirtualTest:
     def measure(self, positions, radii):
         """Angle from the particles for this scenario (see :mod:`reposekit.heap`)."""
         if self.name == "pumping-plate":
-            L = self.params.scenario.pumping_plate.box_length
-            # camera on the +y side: image u = -x, the box is -L <= u <= 0
-            return _heap.slope_angle(positions, radii, azimuth=90.0, u_limits=(-L, 0.0),
-                                     floor_z=0.0)
+            pp = self.params.scenario.pumping_plate
+            # camera on the +y side: image u = -x; the box is -L <= u <= 0. The seeds that flow
+            # out pile up on the plate in front of the gate and carry on the slope, whose toe
+            # then lies outside the box: fit the whole slope, up to the catch wall, as a photo
+            # of the test sees it (the box alone may never fall to the window's 20 %)
+            return _heap.slope_angle(positions, radii, azimuth=90.0,
+                                     u_limits=(-(pp.box_length + pp.apron), 0.0), floor_z=0.0)
         return _heap.heap_angles(positions, radii, n_views=8, center=(0.0, 0.0), floor_z=0.0)
 
 
@@ -370,7 +373,9 @@ def pumping_plate(params: ParamSet | str | None = None, *, seed: int | None = No
     (``z = 0``); its back wall is at ``x = 0``, the gate at ``x = box_length``. A factory over
     the box fills it; once the seeds are still the gate rises at ``gate_speed`` by
     ``gate_lift``; seeds flow out onto the plate (a catch wall at ``box_length + apron`` keeps
-    them in the domain) and the run ends when the rest is still.
+    them in the domain) and the run ends when the rest is still. The seeds that flowed out pile
+    up in front of the gate and carry on the slope left in the box, so the angle is fitted on
+    the whole single slope, from the back wall to its toe (as a photo of the test reads it).
 
     Parameters
     ----------

@@ -213,6 +213,29 @@ def test_reduced_cylinder_lift_heap_forms(reduced_heap):
 
 
 @pytest.mark.slow
+def test_reduced_pumping_plate_leaves_a_slope_that_the_render_reads_alike():
+    pytest.importorskip("dem")
+    from reposekit import scenarios
+
+    vt = scenarios.reduced_pumping_plate(seed=0)
+    run = vt.run()
+    pp = vt.params.scenario.pumping_plate
+    x, r = run.positions, run.radii
+    # seeds flowed out (few: at the reduced centre values a 12 mm face of rolling-locked spheres
+    # nearly holds, the slope left is steep)
+    assert (x[:, 0] > pp.box_length).sum() >= 0.01 * run.n_bodies
+    assert np.all(x[:, 0] < pp.box_length + pp.apron)  # the catch wall held them
+    a = run.angle
+    assert a.valid.sum() == 1 and a.n_points[0] >= 20
+    assert 15.0 < a.mean < 70.0
+    assert a.height > 5 * 2 * r.mean()
+    # the same single slope on the render (camera through the box's side wall)
+    _, m = scenarios.render_and_measure(x, r, run.body, scenario="pumping-plate")
+    assert m["ok"], m["error"]
+    assert m["mean_deg"] == pytest.approx(a.mean, abs=1.0)
+
+
+@pytest.mark.slow
 def test_render_of_the_reduced_heap_matches_the_particles(reduced_heap):
     imaging = pytest.importorskip("reposekit.imaging")
     if not hasattr(imaging, "measure"):
