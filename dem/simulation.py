@@ -568,10 +568,16 @@ class Simulation:
         return float(kinetic_energy(self.bv, self.bL, self.bw, self.bm))
 
     def contact_count(self):
-        """Sphere-sphere contacts (overlapping pairs) at the last step taken (0 before any)."""
-        if self.step_count == 0 or not hasattr(self, "_pact"):
+        """Sphere-sphere contacts: overlapping pairs of the current positions.
+
+        Counted from the positions over the pair list (which holds every pair that can touch
+        until the next rebuild), not from the kernel's contact flags: those are all set after a
+        rebuild (by ``save``, say) until the next step evaluates them.
+        """
+        if not hasattr(self, "_pi"):
             return 0
-        return int(np.count_nonzero(self._pact))
+        d = np.linalg.norm(self.sx[self._pj] - self.sx[self._pi], axis=1)
+        return int(np.count_nonzero(d < self.sr[self._pi] + self.sr[self._pj]))
 
     def sphere_positions(self):
         return self.sx.copy()

@@ -172,6 +172,14 @@ def test_settled_bed_weight_on_plate(settled_bed):
     assert np.all(np.hypot(sim.sx[:, 0], sim.sx[:, 1]) < 0.012)
 
 
+def test_contact_count_is_the_number_of_overlapping_sphere_pairs(settled_bed):
+    sim, _ = settled_bed
+    x, r, b = sim.sphere_positions(), sim.sphere_radii(), sim.sphere_body()
+    d = np.linalg.norm(x[:, None] - x[None], axis=2)
+    touching = (d < r[:, None] + r[None]) & (b[:, None] != b[None])
+    assert sim.contact_count() == np.triu(touching, 1).sum() > 50  # 197 spheres, 1.5 layers
+
+
 def test_lifted_cylinder_moves_and_heap_spreads():
     sim, cyl = _bed(count=100)
     sim.run(0.12)
