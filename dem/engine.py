@@ -314,7 +314,6 @@ def run_chunk(nsteps, t0, dt, gravity, skin,
     ``wbuild`` holds the wall displacements at that build.
     """
     nb = bx.shape[0]
-    ns = sx.shape[0]
     npair = pi.shape[0]
     nw = wtype.shape[0]
     h = 0.5 * dt
@@ -345,7 +344,9 @@ def run_chunk(nsteps, t0, dt, gravity, skin,
         for p in prange(npair):
             _pair(p, dt, pi, pj, pslot, phist, sout, pact, povl, sx, sr, smat, sbody, bx, bv, bw,
                   bm, tab, rolling, limit_force)
-        # 3. gather in fixed order + kick
+        # 3. gather in fixed order + kick; each thread also checks its own spheres' travel
+        # (a serial check after the loop would pull every position line across cores)
+        moved = 0
         for b in prange(nb):
             F0 = bm[b] * gravity[0]
             F1 = bm[b] * gravity[1]
@@ -391,6 +392,11 @@ def run_chunk(nsteps, t0, dt, gravity, skin,
                 T0 += ts0 + r1 * fs2 - r2 * fs1
                 T1 += ts1 + r2 * fs0 - r0 * fs2
                 T2 += ts2 + r0 * fs1 - r1 * fs0
+                d0 = sx[s, 0] - xbuild[s, 0]
+                d1 = sx[s, 1] - xbuild[s, 1]
+                d2 = sx[s, 2] - xbuild[s, 2]
+                if d0 * d0 + d1 * d1 + d2 * d2 > lim2:
+                    moved += 1
             bF[b, 0], bF[b, 1], bF[b, 2] = F0, F1, F2
             bT[b, 0], bT[b, 1], bT[b, 2] = T0, T1, T2
             broll[b] = mr
@@ -405,12 +411,8 @@ def run_chunk(nsteps, t0, dt, gravity, skin,
             d2 = o2 - wbuild[w, 2]
             if d0 * d0 + d1 * d1 + d2 * d2 > lim2:
                 return step + 1, STATUS_REBUILD
-        for s in range(ns):
-            d0 = sx[s, 0] - xbuild[s, 0]
-            d1 = sx[s, 1] - xbuild[s, 1]
-            d2 = sx[s, 2] - xbuild[s, 2]
-            if d0 * d0 + d1 * d1 + d2 * d2 > lim2:
-                return step + 1, STATUS_REBUILD
+        if moved > 0:
+            return step + 1, STATUS_REBUILD
     return nsteps, STATUS_DONE
 
 

@@ -37,9 +37,10 @@ from dem.materials import (
     pair_table,
     rayleigh_time_step,
 )
+from dem.ordering import cell_order, id_order, inverse, remap_pair_history, sphere_permutation
 from dem.walls import LinearMotion, near_walls, wall_from_dict, wall_offsets, wall_to_dict
 
-STATE_VERSION = 1
+STATE_VERSION = 2  # 2: bodies sorted in space, with their ids (``bid``)
 
 
 class DemError(RuntimeError):
@@ -110,11 +111,15 @@ class Simulation:
         Relative overlap (overlap / radius) beyond which the run stops with :class:`DemError`.
     chunk : int
         Most steps per numba call (between Python checks).
+    sort_every : int
+        Re-sort the bodies in memory by position every this many steps (0: never). Each
+        thread then works on one slab of the packing (see :mod:`dem.ordering`); bodies keep
+        their ids, and the accessors return arrays in id order.
     """
 
     def __init__(self, materials, interactions, model=None, gravity=(0.0, 0.0, -9.81),
                  dt=None, domain=None, seed=0, threads=None, skin=None, dt_fraction=0.2,
-                 max_overlap=0.1, chunk=2000):
+                 max_overlap=0.1, chunk=2000, sort_every=1000):
         self.materials = list(materials)
         if not self.materials or not all(isinstance(m, Material) for m in self.materials):
             raise TypeError("materials must be a non-empty list of dem.Material")
@@ -132,6 +137,10 @@ class Simulation:
         self.dt_fraction = float(dt_fraction)
         self.max_overlap = float(max_overlap)
         self.chunk = int(chunk)
+        self.sort_every = int(sort_every)
+        if self.sort_every < 0:
+            raise ValueError(f"sort_every must be >= 0, got {sort_every}")
+        self._sorted_at = -1
         self._skin = None if skin is None else float(skin)
         self._dt = None if dt is None else float(dt)
         self._dt_user = self._dt is not None
@@ -156,6 +165,7 @@ class Simulation:
         self.broll = np.zeros(0)
         self.bfirst = np.zeros(1, np.int64)
         self.bmat = np.zeros(0, np.int64)
+        self.bid = np.zeros(0, np.int64)  # id of the body stored at each index
         # spheres
         self.sx = np.zeros((0, 3))
         self.soff = np.zeros((0, 3))
@@ -268,6 +278,7 @@ class Simulation:
         self.bT = np.concatenate([self.bT, np.zeros((n, 3))])
         self.broll = np.concatenate([self.broll, np.zeros(n)])
         self.bmat = np.concatenate([self.bmat, mat.astype(np.int64)])
+        self.bid = np.concatenate([self.bid, np.arange(first, first + n)])
         self.bfirst = np.concatenate([self.bfirst, self.bfirst[-1] + np.cumsum(counts)])
         self.bw = np.concatenate([self.bw, np.zeros((n, 3))])
         nsn = int(counts.sum())
@@ -450,7 +461,37 @@ class Simulation:
         self._wbuild = wall_offsets(self.wmot, self._time)
         self._dirty = False
 
+    _BODY_ARRAYS = ("bx", "bv", "bL", "bw", "bq", "bqc", "bm", "binv", "bsph", "bF", "bT",
+                    "broll", "bmat", "bid")
+    _SPHERE_ARRAYS = ("sx", "soff", "sr", "smat", "whist", "wf", "wc", "wt", "wovl")
+
+    def _sort_due(self):
+        return (self.sort_every > 0 and self.n_bodies > 1 and self._sorted_at != self.step_count
+                and self.step_count % self.sort_every == 0)
+
+    def _sort_bodies(self):
+        """Reorder the storage by position (a stable sort: sorted bodies stay put).
+
+        Done at fixed step counts only (multiples of ``sort_every``), never when a save or a
+        rebuild happens, so that a run gives the same bits however it is split or saved.
+        """
+        self._sorted_at = self.step_count
+        perm = cell_order(self.bx, 2.0 * float(self.sr.max()) + self.skin)
+        if np.array_equal(perm, np.arange(len(perm))):
+            return
+        sperm, first = sphere_permutation(perm, self.bfirst)
+        for k in self._BODY_ARRAYS:
+            setattr(self, k, np.ascontiguousarray(getattr(self, k)[perm]))
+        for k in self._SPHERE_ARRAYS:
+            setattr(self, k, np.ascontiguousarray(getattr(self, k)[sperm]))
+        self.sbody = np.repeat(np.arange(self.n_bodies), np.diff(first))
+        self.bfirst = first
+        self._keys, self._phist = remap_pair_history(self._keys, self._phist, inverse(sperm))
+        self._dirty = True
+
     def _advance(self, nsteps):
+        if self.sort_every > 0:  # stop at the next sorting step
+            nsteps = min(nsteps, self.sort_every - self.step_count % self.sort_every)
         if self.threads is not None:
             numba.set_num_threads(self.threads)
         done, status = run_chunk(
@@ -483,6 +524,8 @@ class Simulation:
         if self._t0 == 0.0 and self.step_count == 0:
             self._check_dt()
         _ = self.dt
+        if self._sort_due():
+            self._sort_bodies()
         if self._dirty:
             self._rebuild()
 
@@ -579,41 +622,60 @@ class Simulation:
         d = np.linalg.norm(self.sx[self._pj] - self.sx[self._pi], axis=1)
         return int(np.count_nonzero(d < self.sr[self._pi] + self.sr[self._pj]))
 
+    # The state arrays (``bx``, ``sx``, ...) are in storage order, which the periodic sort
+    # changes; these accessors return copies in body-id order (spheres grouped by body id).
+    def _by_id(self, a):
+        return a[id_order(self.bid, self.bfirst)[0]]
+
+    def _spheres_by_id(self, a):
+        return a[id_order(self.bid, self.bfirst)[1]]
+
+    def _slots(self, ids):
+        ids = np.atleast_1d(np.asarray(ids, int))
+        if np.any((ids < 0) | (ids >= self.n_bodies)):
+            raise IndexError(f"body ids must be in [0, {self.n_bodies}), got {ids}")
+        return inverse(self.bid)[ids]
+
     def sphere_positions(self):
-        return self.sx.copy()
+        return self._spheres_by_id(self.sx)
 
     def sphere_radii(self):
-        return self.sr.copy()
+        return self._spheres_by_id(self.sr)
 
     def sphere_body(self):
-        return self.sbody.copy()
+        """Body id of each sphere (in the order of :meth:`sphere_positions`)."""
+        return self._spheres_by_id(self.bid[self.sbody])
 
     def sphere_materials(self):
-        return [self.materials[i].name for i in self.smat]
+        return [self.materials[i].name for i in self._spheres_by_id(self.smat)]
 
     def body_positions(self):
-        return self.bx.copy()
+        return self._by_id(self.bx)
 
     def body_velocities(self):
-        return self.bv.copy()
+        return self._by_id(self.bv)
 
     def body_omegas(self):
-        return self.bw.copy()
+        return self._by_id(self.bw)
+
+    def body_forces(self):
+        """Total force on each body at the last step (contacts, walls and gravity)."""
+        return self._by_id(self.bF)
 
     def body_masses(self):
-        return self.bm.copy()
+        return self._by_id(self.bm)
 
     def body_angular_momenta(self):
-        return self.bL.copy()
+        return self._by_id(self.bL)
 
     def set_body_velocities(self, ids, velocities):
         """Set the velocities of bodies ``ids``."""
-        ids = np.atleast_1d(np.asarray(ids, int))
-        self.bv[ids] = _arr(velocities, (len(ids), 3), "velocities")
+        slots = self._slots(ids)
+        self.bv[slots] = _arr(velocities, (len(slots), 3), "velocities")
 
     def set_body_omegas(self, ids, omegas):
         """Set the world angular velocities of bodies ``ids`` (their angular momenta follow)."""
-        ids = np.atleast_1d(np.asarray(ids, int))
+        ids = self._slots(ids)
         w = _arr(omegas, (len(ids), 3), "omegas")
         rot = quat.as_matrix(self.bq[ids])
         mom = 1.0 / self.binv[ids]
@@ -622,11 +684,11 @@ class Simulation:
 
     def body_quaternions(self):
         """Orientations (w, x, y, z) turning each body's template frame into the world."""
-        return quat.multiply(self.bq, quat.conjugate(self.bqc))
+        return self._by_id(quat.multiply(self.bq, quat.conjugate(self.bqc)))
 
     # ------------------------------------------------------------------ save / load
     _ARRAYS = ("bx", "bv", "bL", "bw", "bq", "bqc", "bm", "binv", "bsph", "bF", "bT", "broll",
-               "bfirst", "bmat", "sx", "soff", "sr", "smat", "sbody", "whist", "wf",
+               "bfirst", "bmat", "bid", "sx", "soff", "sr", "smat", "sbody", "whist", "wf",
                "wc", "wt")
 
     def metadata(self):
@@ -639,6 +701,7 @@ class Simulation:
             "dt_user": self._dt_user, "domain": self.domain, "seed": self.seed,
             "threads": self.threads, "skin": self.skin, "dt_fraction": self.dt_fraction,
             "max_overlap": self.max_overlap, "chunk": self.chunk,
+            "sort_every": self.sort_every, "sorted_at": self._sorted_at,
             "time": self._time, "step_count": self.step_count,
             "n_bodies": self.n_bodies, "n_spheres": self.n_spheres,
             "walls": [{"geometry": wall_to_dict(g), "material": m, "motion": mo.to_dict()}
@@ -687,7 +750,9 @@ class Simulation:
         sim = cls(mats, inter, model=ContactModel(**meta["model"]), gravity=meta["gravity"],
                   dt=meta["dt"], domain=meta["domain"], seed=meta["seed"],
                   threads=meta["threads"], skin=meta["skin"], dt_fraction=meta["dt_fraction"],
-                  max_overlap=meta["max_overlap"], chunk=meta["chunk"])
+                  max_overlap=meta["max_overlap"], chunk=meta["chunk"],
+                  sort_every=meta.get("sort_every", 0))
+        sim._sorted_at = meta.get("sorted_at", -1)
         sim._dt_user = meta["dt_user"]
         for w in meta["walls"]:
             mo = dict(w["motion"])
@@ -731,10 +796,11 @@ def _base(path):
 def load_state(path):
     """Arrays and metadata of a saved state, without building a Simulation.
 
-    Returns a dict of numpy arrays (``bx`` body positions, ``bq`` internal quaternions, ``sx``
-    sphere positions, ``sr`` radii, ``sbody``, ...) plus ``"metadata"`` (the JSON) and the
-    convenience keys ``sphere_positions``, ``sphere_radii``, ``sphere_body``,
-    ``body_positions``.
+    Returns a dict of the state arrays in storage order (``bx`` body positions, ``bq``
+    internal quaternions, ``sx`` sphere positions, ``sr`` radii, ``sbody`` storage index of
+    each sphere's body, ``bid`` id of each stored body, ...), ``"metadata"`` (the JSON), and
+    in body-id order, as :class:`Simulation`'s accessors give them: ``sphere_positions``,
+    ``sphere_radii``, ``sphere_body`` (body ids) and ``body_positions``.
     """
     base = _base(path)
     npz, js = base.with_suffix(".npz"), base.with_suffix(".json")
@@ -753,8 +819,11 @@ def load_state(path):
     except (ValueError, OSError) as exc:
         raise ValueError(f"{npz}: cannot read the state arrays ({exc})") from None
     out["metadata"] = meta
-    out["sphere_positions"] = out["sx"]
-    out["sphere_radii"] = out["sr"]
-    out["sphere_body"] = out["sbody"]
-    out["body_positions"] = out["bx"]
+    if "bid" not in out:  # state_version 1: stored in id order
+        out["bid"] = np.arange(len(out["bx"]))
+    slots, sperm = id_order(out["bid"], out["bfirst"])
+    out["sphere_positions"] = out["sx"][sperm]
+    out["sphere_radii"] = out["sr"][sperm]
+    out["sphere_body"] = out["bid"][out["sbody"]][sperm]
+    out["body_positions"] = out["bx"][slots]
     return out

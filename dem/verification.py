@@ -86,7 +86,7 @@ def _track_wall_impact(sim, r, max_steps):
     touched = False
     for _ in range(max_steps):
         sim.step(1)
-        d = r - sim.bx[0, 2]
+        d = r - sim.body_positions()[0, 2]
         if d > 0:
             touched = True
             over.append(d)
@@ -119,17 +119,19 @@ def normal_impact_spheres(material="glass", radius=0.010, speed=10.0, radius2=No
     touched = False
     for _ in range(4 * steps_per_contact):
         sim.step(1)
-        d = r1 + r2 - (sim.bx[1, 0] - sim.bx[0, 0])
+        x = sim.body_positions()
+        d = r1 + r2 - (x[1, 0] - x[0, 0])
         if d > 0:
             touched = True
             over.append(d)
-            force.append(abs(sim.bF[0, 0]))
+            force.append(abs(sim.body_forces()[0, 0]))
         elif touched:
             break
     over = np.array(over)
+    v = sim.body_velocities()
     simd = {"peak_overlap": float(over.max()), "peak_force": float(np.max(force)),
             "contact_duration": len(over) * dt,
-            "rebound_velocity_1": float(sim.bv[0, 0]), "rebound_velocity_2": float(sim.bv[1, 0])}
+            "rebound_velocity_1": float(v[0, 0]), "rebound_velocity_2": float(v[1, 0])}
     v1 = ((m1 - m2) * speed + 2 * m2 * -speed) / (m1 + m2)
     v2 = ((m2 - m1) * -speed + 2 * m1 * speed) / (m1 + m2)
     ana = dict(ana, rebound_velocity_1=v1, rebound_velocity_2=v2)
@@ -157,7 +159,8 @@ def normal_impact_wall(material="aluminium_alloy", radius=0.10, speed=0.2,
                     velocities=[[0, 0, -speed]])
     over, force = _track_wall_impact(sim, radius, 4 * steps_per_contact)
     simd = {"peak_overlap": float(over.max()), "peak_force": float(force.max()),
-            "contact_duration": len(over) * dt, "rebound_velocity": float(sim.bv[0, 2])}
+            "contact_duration": len(over) * dt,
+            "rebound_velocity": float(sim.body_velocities()[0, 2])}
     ana = dict(ana, rebound_velocity=speed)
     tol = {"peak_overlap": 0.02, "peak_force": 0.02, "contact_duration": 0.02,
            "rebound_velocity": 0.01}
@@ -185,7 +188,7 @@ def restitution_wall(e, damping="exact", limit_force=False, material="aluminium_
     sim.add_spheres([[0, 0, radius + 1e-7]], [radius], material=m.name,
                     velocities=[[0, 0, -speed]])
     _track_wall_impact(sim, radius, 6 * steps_per_contact)
-    e_sim = sim.bv[0, 2] / speed
+    e_sim = sim.body_velocities()[0, 2] / speed
     beta = beta_for(e, damping, limit_force)
     e_ana = e if damping == "exact" else rebound_coefficient(beta, limit_force)
     tol = {"rebound_e": 0.01}
@@ -219,9 +222,8 @@ def oblique_impact_wall(angle_deg, material="aluminium_oxide", radius=0.0025, sp
     sim.add_spheres([[0, 0, radius + 1e-7]], [radius], material=m.name,
                     velocities=[[vt, 0, -vn]], omegas=[[0, spin, 0]])
     _track_wall_impact(sim, radius, 6 * steps_per_contact)
-    vt2 = float(sim.bv[0, 0])
-    vn2 = float(sim.bv[0, 2])
-    w2 = float(sim.bw[0, 1])
+    v, w = sim.body_velocities()[0], sim.body_omegas()[0]
+    vt2, vn2, w2 = float(v[0]), float(v[2]), float(w[1])
     # slip velocity of the contact point (bottom of the sphere) along +x: v_t - w_y r
     slip0 = vt - spin * radius
     sgn = 1.0 if slip0 > 0 else -1.0

@@ -321,10 +321,10 @@ def render_heap(centers, radii, body=None, *, camera: Camera | None = None, widt
     color_variation : float
         Relative spread of the seeds' colour from body to body.
     table_size, table_thickness : float, optional
-        Half-size and thickness of the table (a square steel plate) in m; default 0.42x the
-        field width (or enough to carry every seed) and 1x the field width: the plate spans
-        most of the image width, and its front face fills the image below the base line, as in
-        a photo.
+        Half-size and thickness of the table (a square steel plate, turned to face the camera)
+        in m; default 0.42x the field width (or enough to carry every seed) and 1x the field
+        width: the plate spans most of the image width, and its front face fills the image
+        below the base line, as in a photo.
     light_dir : (3,) tuple, optional
         Direction towards the light in the world frame. Default: above, in front of and to the
         left of the camera (``(0.45, -0.35, 0.82)`` for a camera at azimuth 0, turned with it).
@@ -381,14 +381,20 @@ def render_heap(centers, radii, body=None, *, camera: Camera | None = None, widt
     o, d = _rays(cam_shift, nrow, ncol, scale / ss)
 
     cx, cy = camera.target[0], camera.target[1]
+    # The plate is turned to face the camera, as one sets up a photo: seen from any azimuth
+    # it shows its front face only (a side face in shadow would read as part of the heap).
+    ca, sa = math.cos(math.radians(camera.azimuth)), math.sin(math.radians(camera.azimuth))
+    rot = np.array([[ca, sa, 0.0], [-sa, ca, 0.0], [0.0, 0.0, 1.0]])  # world -> plate frame
+    c_tab = (c - [cx, cy, 0.0]) @ rot.T
     # every seed lies on the plate (the simulated floor is unbounded; a seed beyond the drawn
     # plate would float in the picture)
-    reach = float((np.maximum(np.abs(c[:, 0] - cx), np.abs(c[:, 1] - cy)) + r).max())
+    reach = float((np.abs(c_tab[:, :2]).max(axis=1) + r).max())
     ts = table_size if table_size is not None else max(0.42 * camera.field_width, 1.02 * reach)
     th = table_thickness if table_thickness is not None else 1.0 * camera.field_width
-    t_tab, n_tab = _slab_hit(np.ascontiguousarray(o), np.ascontiguousarray(d),
-                             np.array([cx - ts, cy - ts, z0 - th]),
-                             np.array([cx + ts, cy + ts, z0]))
+    t_tab, n_tab = _slab_hit(np.ascontiguousarray((o - [cx, cy, 0.0]) @ rot.T),
+                             np.ascontiguousarray(d @ rot.T), np.array([-ts, -ts, z0 - th]),
+                             np.array([ts, ts, z0]))
+    n_tab = n_tab @ rot  # back to the world frame
     sphere_hit = index >= 0
     table_hit = (t_tab < depth) & np.isfinite(t_tab)
     sphere_hit &= ~table_hit

@@ -144,7 +144,8 @@ def _bed(threads=1, count=150, lift=True):
 @pytest.fixture(scope="module")
 def settled_bed():
     sim, cyl = _bed(lift=False)
-    sim.run(0.1)
+    # settled means still: a fixed run time would make the test hinge on one trajectory
+    sim.settle_time = sim.run_until_settled(1e-9, max_time=0.4, check_every=0.01, min_time=0.1)
     return sim, cyl
 
 
@@ -166,7 +167,7 @@ def test_settled_bed_weight_on_plate(settled_bed):
     weight = sim.body_masses().sum() * 9.81
     fz_plate = sim.wall_force(0)[2]
     fz_tube = sim.wall_force(cyl)[2]
-    assert sim.kinetic_energy() < 1e-6
+    assert sim.kinetic_energy() < 1e-9 and sim.settle_time < 0.39  # it came to rest (~0.2 s)
     # plate and tube (by friction, Janssen) carry the weight together
     assert -(fz_plate + fz_tube) == pytest.approx(weight, rel=0.02)
     assert np.all(np.hypot(sim.sx[:, 0], sim.sx[:, 1]) < 0.012)
@@ -198,6 +199,7 @@ def test_deterministic_bit_identical_and_thread_independent(tmp_path, settled_be
     for threads in (2, 2, 1):
         s = dem.Simulation.load(tmp_path / "start")
         s.threads = threads
+        s.sort_every = 100  # sorts in memory on the way
         s.step(300)
         runs.append((s.sphere_positions(), s.body_omegas(), s.wf.copy(), s._phist.copy()))
     assert not np.array_equal(runs[0][0], sim.sphere_positions())

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import struct
 
 import cv2
@@ -163,6 +164,22 @@ def test_flanks_of_an_exact_cone_and_a_wall():
     u, v = b.to_base(x, y)
     s2 = find_flanks(u, v)
     assert s2.mode == "left" and s2.sides["right"] == "wall"
+
+
+def test_a_flank_wavering_about_half_height_is_not_cut_but_a_far_wall_is():
+    # a 30 deg right flank with a grain-sized bump below half height (having fallen to 0.42 H
+    # the profile climbs back over 0.5 H): still one flank down to its toe
+    u = np.linspace(-400, 400, 1601)
+    v = np.clip(200 - np.abs(u) * math.tan(math.radians(30)), 0, None)
+    bump = (u > 200) & (u < 235)
+    v[bump] = 106.0
+    split = find_flanks(u, v)
+    assert split.mode == "both" and split.right.toe_u == pytest.approx(340, abs=3)
+    # a channel's far wall rising beyond the toe ends the side there
+    v2 = v.copy()
+    v2[u > 370] = 180.0
+    s2 = find_flanks(u, v2)
+    assert s2.right.u.max() < 371 and s2.right.toe_u == pytest.approx(340, abs=3)
 
 
 def test_exact_cone_measured_to_a_hundredth():

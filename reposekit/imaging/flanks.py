@@ -171,9 +171,13 @@ def _side(side: str, u, v, vs, apex_u, apex_v, at_border) -> tuple[Flank | None,
     if abs(d[j] - d[max(i_half - 1, 0)]) < 0.08 * apex_v:
         return None, "wall"  # the drop is inside the picture, so it is not the frame
     # Beyond the flank something high again (the far wall of a channel, a frame merged
-    # with the bed) is not part of it: stop the side there.
-    rise = np.flatnonzero(vss[i_half:] > 0.5 * apex_v)
-    end = i_half + int(rise[0]) if rise.size else us.size
+    # with the bed) is not part of it: stop the side there. Only a rise back over half the
+    # height after the flank has fallen to a third counts: a rough flank wavers by a grain
+    # about any level.
+    deep = np.flatnonzero(vss[i_half:] < 0.35 * apex_v)
+    k = i_half + int(deep[0]) if deep.size else vss.size
+    rise = np.flatnonzero(vss[k:] > 0.5 * apex_v)
+    end = k + int(rise[0]) if rise.size else us.size
     cut_by_far_wall = rise.size > 0
     us, vv, vss, d = us[:end], vv[:end], vss[:end], d[:end]
     bed_v, flat = _bed_level(d, vss, apex_v)
