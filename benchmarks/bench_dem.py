@@ -37,10 +37,10 @@ STEEL = dem.Material("steel", density=7850.0, shear_modulus=80e9, poisson=0.3)
 INTER = dem.Interaction(restitution=0.4, static_friction=0.4, rolling_friction=0.5)
 
 
-def build(threads, rolling="epsd2"):
+def build(threads, rolling="epsd2", sort_every=1000):
     sim = dem.Simulation([SEED, STEEL], {("seed", "seed"): INTER, ("seed", "steel"): INTER},
                          model=dem.ContactModel(rolling=rolling), dt=DT, threads=threads,
-                         seed=1)
+                         seed=1, sort_every=sort_every)
     sim.add_wall(dem.Plane((0, 0, 0), (0, 0, 1)), material="steel")
     sim.add_wall(dem.CylinderShell((0, 0, 0), (0, 0, 1), 0.025, 0.06), material="steel")
     sim.add_factory(dem.Factory(dem.CylinderRegion((0, 0), 0.0225, 0.003, 0.058), rate=None,
@@ -79,8 +79,8 @@ def machine_ceiling(steps=2000, work=200):
     return sec[1] / sec[2]
 
 
-def bench_dem(threads, steps):
-    sim = build(threads)
+def bench_dem(threads, steps, sort_every=1000):
+    sim = build(threads, sort_every=sort_every)
     t = time.perf_counter()
     sim.step(steps)
     el = time.perf_counter() - t
@@ -159,16 +159,18 @@ def main(argv=None):
     ap.add_argument("--steps", type=int, default=20000)
     ap.add_argument("--no-liggghts", action="store_true")
     ap.add_argument("--repeats", type=int, default=2,
-                    help="runs per thread count, alternating; the best is kept")
+                    help="runs per thread and rank count, alternating; the best is kept")
+    ap.add_argument("--sort-every", type=int, default=1000,
+                    help="steps between spatial sorts of the bodies (0: never; see dem.ordering)")
     args = ap.parse_args(argv)
     out = {"particles": N, "radius": R, "dt": DT, "steps": args.steps,
            "model": "hertz-mindlin + epsd2", "cpu_count": os.cpu_count(),
-           "versions": {"dem": dem.__version__}}
+           "sort_every": args.sort_every, "versions": {"dem": dem.__version__}}
     out["machine_ceiling_2_threads"] = machine_ceiling()
     res = {}
     for _ in range(args.repeats):  # alternate, keep the best of each: the host's load drifts
         for th in (1, 2):
-            r = bench_dem(th, args.steps)
+            r = bench_dem(th, args.steps, args.sort_every)
             best = res.get(str(th))
             if best is None or r["particle_steps_per_s"] > best["particle_steps_per_s"]:
                 res[str(th)] = r
@@ -179,7 +181,16 @@ def main(argv=None):
                                                / out["machine_ceiling_2_threads"])
     if not args.no_liggghts:
         skin = build(1).skin
-        lig = {str(n): bench_liggghts(n, args.steps, skin) for n in (1, 2)}
+        lig = {}
+        for _ in range(args.repeats):
+            for n in (1, 2):
+                r = bench_liggghts(n, args.steps, skin)
+                best = lig.get(str(n))
+                if best is None or (r and "particle_steps_per_s" in r and r["particle_steps_per_s"]
+                                    > best.get("particle_steps_per_s", 0.0)):
+                    lig[str(n)] = r
+            if lig["1"] is None:
+                break
         if lig["1"] is None:
             out["liggghts"] = "not installed (apt-get install liggghts)"
         else:

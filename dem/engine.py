@@ -226,10 +226,11 @@ def _pair(p, dt, pi, pj, pslot, phist, sout, pact, povl, sx, sr, smat, sbody, bx
 
 
 @njit(cache=True, inline="always")
-def _wall(s, w, t, dt, b, sx, sr, smat, bx, bv, bw, bm, wtype, wgeom, wmot, wmat, whist, wf,
-          wc, wt, wovl, tab, rolling, limit_force):
-    """Contact of sphere ``s`` (of body ``b``) with wall ``w``: force and torque on the sphere
-    (about its centre) and the EDEM rolling magnitude. Also stores them for the wall report."""
+def _wall(s, w, q, t, dt, b, sx, sr, smat, bx, bv, bw, bm, wtype, wgeom, wmot, wmat, whist,
+          wf, wc, wt, wovl, tab, rolling, limit_force):
+    """Contact of sphere ``s`` (of body ``b``) with wall ``w`` (entry ``q`` of the wall list):
+    force and torque on the sphere (about its centre) and the EDEM rolling magnitude. Also
+    stores them for the wall report."""
     o0, o1, o2 = wall_offset(wmot, w, t)
     r = sr[s]
     delta, n0, n1, n2, c0, c1, c2 = wall_contact(wtype[w], wgeom, w, o0, o1, o2, sx[s, 0],
@@ -243,8 +244,8 @@ def _wall(s, w, t, dt, b, sx, sr, smat, bx, bv, bw, bm, wtype, wgeom, wmot, wmat
                 wt[s, w, d] = 0.0
         return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     rel = delta / r
-    if rel > wovl[s]:
-        wovl[s] = rel
+    if rel > wovl[q]:
+        wovl[q] = rel
     vw0, vw1, vw2 = wall_velocity(wmot, w, t)
     ma = smat[s]
     mb = wmat[w]
@@ -305,12 +306,13 @@ def run_chunk(nsteps, t0, dt, gravity, skin,
               bx, bv, bL, bw, bq, bm, binv, bsph, bF, bT, broll, bfirst,
               sx, soff, sr, smat, sbody, xbuild,
               pi, pj, pslot, phist, sout, pact, povl, sp_start,
-              wtype, wgeom, wmot, wmat, whist, wf, wc, wt, wovl, wnear, wbuild,
+              wtype, wgeom, wmot, wmat, whist, wf, wc, wt, wovl, wn_start, wn_sphere, wn_wall,
+              wout, wbuild,
               tab, rolling, limit_force):
     """Advance up to ``nsteps`` steps from time ``t0``; returns ``(steps_done, status)``.
 
     ``status`` is 1 when a sphere or a wall has moved more than ``0.4 skin`` since the pair
-    list and the wall flags ``wnear`` were built (rebuild them and call again), else 0.
+    list and the wall list ``wn_*`` were built (rebuild them and call again), else 0.
     ``wbuild`` holds the wall displacements at that build.
     """
     nb = bx.shape[0]
@@ -344,7 +346,18 @@ def run_chunk(nsteps, t0, dt, gravity, skin,
         for p in prange(npair):
             _pair(p, dt, pi, pj, pslot, phist, sout, pact, povl, sx, sr, smat, sbody, bx, bv, bw,
                   bm, tab, rolling, limit_force)
-        # 3. gather in fixed order + kick; each thread also checks its own spheres' travel
+        # 3. wall contacts, one per entry of the wall list, to ``wout`` for the gather (apart
+        # from it: the contact code inlined in the gather's loop made that loop slower for
+        # every sphere, near a wall or not)
+        for q in prange(wn_sphere.shape[0]):
+            s = wn_sphere[q]
+            a0, a1, a2, c0, c1, c2, m = _wall(s, wn_wall[q], q, t, dt, sbody[s], sx, sr, smat,
+                                              bx, bv, bw, bm, wtype, wgeom, wmot, wmat, whist,
+                                              wf, wc, wt, wovl, tab, rolling, limit_force)
+            wout[q, 0], wout[q, 1], wout[q, 2] = a0, a1, a2
+            wout[q, 3], wout[q, 4], wout[q, 5] = c0, c1, c2
+            wout[q, S_ROLL] = m
+        # 4. gather in fixed order + kick; each thread also checks its own spheres' travel
         # (a serial check after the loop would pull every position line across cores)
         moved = 0
         for b in prange(nb):
@@ -370,19 +383,14 @@ def run_chunk(nsteps, t0, dt, gravity, skin,
                     ts1 += sout[k, 4]
                     ts2 += sout[k, 5]
                     mr += sout[k, S_ROLL]
-                for w in range(nw):
-                    if wnear[s, w] == 0:
-                        continue
-                    a0, a1, a2, c0, c1, c2, m = _wall(s, w, t, dt, b, sx, sr, smat, bx, bv, bw,
-                                                      bm, wtype, wgeom, wmot, wmat, whist, wf,
-                                                      wc, wt, wovl, tab, rolling, limit_force)
-                    fs0 += a0
-                    fs1 += a1
-                    fs2 += a2
-                    ts0 += c0
-                    ts1 += c1
-                    ts2 += c2
-                    mr += m
+                for q in range(wn_start[s], wn_start[s + 1]):  # then the walls, in order
+                    fs0 += wout[q, 0]
+                    fs1 += wout[q, 1]
+                    fs2 += wout[q, 2]
+                    ts0 += wout[q, 3]
+                    ts1 += wout[q, 4]
+                    ts2 += wout[q, 5]
+                    mr += wout[q, S_ROLL]
                 F0 += fs0
                 F1 += fs1
                 F2 += fs2
@@ -403,7 +411,7 @@ def run_chunk(nsteps, t0, dt, gravity, skin,
             _kick(b, h, bv, bL, bm, bF, bT, broll, bq, binv, bsph)
             w0, w1, w2 = _omega(b, bL, bq, binv, bsph)
             bw[b, 0], bw[b, 1], bw[b, 2] = w0, w1, w2
-        # 4. are the pair list and the wall flags still valid for the next step?
+        # 5. are the pair list and the wall flags still valid for the next step?
         for w in range(nw):
             o0, o1, o2 = wall_offset(wmot, w, t)
             d0 = o0 - wbuild[w, 0]

@@ -292,7 +292,6 @@ class Simulation:
         self.wf = np.concatenate([self.wf, np.zeros((nsn, nw, 3))])
         self.wc = np.concatenate([self.wc, np.zeros((nsn, nw, 3))])
         self.wt = np.concatenate([self.wt, np.zeros((nsn, nw, 3))])
-        self.wovl = np.concatenate([self.wovl, np.zeros(nsn)])
         place_all_spheres(self.bx, self.bq, self.bsph, self.bfirst, self.sx, self.soff)
         self._update_omega()
         self._check_pairs_defined(ns0)
@@ -456,14 +455,16 @@ class Simulation:
         self._pact = np.ones(m, np.int64)  # first evaluation clears stale history
         self._povl = np.zeros(m)
         self._xbuild = self.sx.copy()
-        self._wnear = near_walls(self.sx, self.sr, self.skin, self.wtype, self.wgeom, self.wmot,
-                                 self._time)
+        self._wn_start, self._wn_sphere, self._wn_wall = near_walls(
+            self.sx, self.sr, self.skin, self.wtype, self.wgeom, self.wmot, self._time)
+        self._wout = _zeros_aligned((len(self._wn_sphere), N_SLOT))
+        self.wovl = np.zeros(len(self._wn_sphere))
         self._wbuild = wall_offsets(self.wmot, self._time)
         self._dirty = False
 
     _BODY_ARRAYS = ("bx", "bv", "bL", "bw", "bq", "bqc", "bm", "binv", "bsph", "bF", "bT",
                     "broll", "bmat", "bid")
-    _SPHERE_ARRAYS = ("sx", "soff", "sr", "smat", "whist", "wf", "wc", "wt", "wovl")
+    _SPHERE_ARRAYS = ("sx", "soff", "sr", "smat", "whist", "wf", "wc", "wt")
 
     def _sort_due(self):
         return (self.sort_every > 0 and self.n_bodies > 1 and self._sorted_at != self.step_count
@@ -502,7 +503,8 @@ class Simulation:
             self._pi, self._pj, self._pslot, self._phist, self._sout, self._pact, self._povl,
             self._sp_start,
             self.wtype, self.wgeom, self.wmot, self.wmat, self.whist, self.wf, self.wc, self.wt,
-            self.wovl, self._wnear, self._wbuild, self._tab, self.model.rolling_code,
+            self.wovl, self._wn_start, self._wn_sphere, self._wn_wall, self._wout, self._wbuild,
+            self._tab, self.model.rolling_code,
             1 if self.model.limit_force else 0)
         self.step_count += done
         self._time = self._t0 + (self.step_count - self._steps_at_t0) * self.dt
@@ -762,7 +764,6 @@ class Simulation:
                          motion=LinearMotion(**mo))
         for k in cls._ARRAYS:
             setattr(sim, k, np.ascontiguousarray(state[k]))
-        sim.wovl = np.zeros(sim.n_spheres)
         sim._keys = state["pair_keys"].astype(np.int64)
         sim._phist = state["pair_hist"].astype(float)
         for fd in meta["factories"]:

@@ -243,19 +243,33 @@ def wall_contact_row(wtype, g, o0, o1, o2, x0, x1, x2, r):
 
 @njit(cache=True)
 def near_walls(sx, sr, skin, wtype, wgeom, wmot, t):
-    """``(n_spheres, n_walls)`` flags: sphere within ``skin`` of the wall at time ``t``
-    (the wall neighbour list, valid while nothing moved more than ``skin / 2``)."""
+    """The wall neighbour list: every (sphere, wall) within ``skin`` at time ``t``.
+
+    Returns ``(start, sphere, wall)``: entries sorted by sphere then wall, those of sphere
+    ``s`` at ``start[s]:start[s + 1]`` (valid while nothing moved more than ``skin / 2``).
+    """
     ns = sx.shape[0]
     nw = wtype.shape[0]
-    out = np.zeros((ns, nw), np.int64)
+    near = np.zeros((ns, nw), np.bool_)
     for w in range(nw):
         o0, o1, o2 = wall_offset(wmot, w, t)
         for s in range(ns):
             d = wall_contact(wtype[w], wgeom, w, o0, o1, o2, sx[s, 0], sx[s, 1], sx[s, 2],
                              sr[s] + skin)[0]
-            if d > 0.0:
-                out[s, w] = 1
-    return out
+            near[s, w] = d > 0.0
+    start = np.zeros(ns + 1, np.int64)
+    for s in range(ns):
+        start[s + 1] = start[s] + np.sum(near[s])
+    sphere = np.empty(start[ns], np.int64)
+    wall = np.empty(start[ns], np.int64)
+    k = 0
+    for s in range(ns):
+        for w in range(nw):
+            if near[s, w]:
+                sphere[k] = s
+                wall[k] = w
+                k += 1
+    return start, sphere, wall
 
 
 @njit(cache=True)
