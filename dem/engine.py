@@ -411,7 +411,7 @@ def run_chunk(nsteps, t0, dt, gravity, skin,
             _kick(b, h, bv, bL, bm, bF, bT, broll, bq, binv, bsph)
             w0, w1, w2 = _omega(b, bL, bq, binv, bsph)
             bw[b, 0], bw[b, 1], bw[b, 2] = w0, w1, w2
-        # 5. are the pair list and the wall flags still valid for the next step?
+        # 5. are the pair list and the wall list still valid for the next step?
         for w in range(nw):
             o0, o1, o2 = wall_offset(wmot, w, t)
             d0 = o0 - wbuild[w, 0]

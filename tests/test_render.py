@@ -59,6 +59,20 @@ def test_azimuth_sets_which_way_is_right():
     assert np.nonzero(out.body == 0)[1].mean() < 150
 
 
+def test_the_plate_faces_the_camera_from_any_azimuth():
+    # One sphere on the axis looks the same from every side, and so must the plate under it:
+    # a square plate fixed in the world would show two faces at 45 deg, one in shadow, and a
+    # dark band below the base line reads as part of the heap.
+    c, r = [[0.0, 0.0, 1e-3]], [1e-3]
+    kw = dict(width=200, height=140, floor_z=0.0, shadows=False, color_variation=0.0)
+    front = R.render_heap(c, r, azimuth=0.0, **kw)
+    for az in (30.0, 45.0, 112.5):
+        out = R.render_heap(c, r, azimuth=az, **kw)
+        below = slice(int(round(out.floor_row)) + 2, None)
+        diff = np.abs(out.image[below].astype(float) - front.image[below].astype(float))
+        assert diff.mean() < 1.0 and np.percentile(diff, 99) < 4.0, az
+
+
 def test_render_is_reproducible_and_noise_is_seeded():
     c, r = cone_heap(30.0, seed=1, density=1.0)
     a = R.render_heap(c, r, width=240, height=160, noise=4.0, seed=3)
