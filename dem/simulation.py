@@ -446,8 +446,10 @@ class Simulation:
 
     # ------------------------------------------------------------------ running
     def _rebuild(self):
+        self._use_threads()
         pi, pj, keys, hist, sps, pslot = build_pairs(self.sx, self.sr, self.sbody, self.skin,
-                                                     self._keys, self._phist)
+                                                     self._keys, self._phist,
+                                                     numba.get_num_threads())
         self._pi, self._pj, self._keys, self._phist = pi, pj, keys, hist
         self._sp_start, self._pslot = sps, pslot
         m = len(pi)
@@ -465,6 +467,10 @@ class Simulation:
     _BODY_ARRAYS = ("bx", "bv", "bL", "bw", "bq", "bqc", "bm", "binv", "bsph", "bF", "bT",
                     "broll", "bmat", "bid")
     _SPHERE_ARRAYS = ("sx", "soff", "sr", "smat", "whist", "wf", "wc", "wt")
+
+    def _use_threads(self):
+        if self.threads is not None:
+            numba.set_num_threads(self.threads)
 
     def _sort_due(self):
         return (self.sort_every > 0 and self.n_bodies > 1 and self._sorted_at != self.step_count
@@ -493,8 +499,7 @@ class Simulation:
     def _advance(self, nsteps):
         if self.sort_every > 0:  # stop at the next sorting step
             nsteps = min(nsteps, self.sort_every - self.step_count % self.sort_every)
-        if self.threads is not None:
-            numba.set_num_threads(self.threads)
+        self._use_threads()
         done, status = run_chunk(
             nsteps, self._time, self.dt, self.gravity, self.skin,
             self.bx, self.bv, self.bL, self.bw, self.bq, self.bm, self.binv, self.bsph, self.bF,
