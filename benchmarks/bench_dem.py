@@ -6,10 +6,13 @@ overlap in r < 22.5 mm, 3 mm < z < 58 mm inside a 50 mm steel tube on a steel pl
 for ``--steps`` steps of 3 us. Hertz-Mindlin with LIGGGHTS' ``epsd2`` rolling model in both
 codes (the tube is LIGGGHTS' ``zcylinder`` primitive, as our CylinderShell). Prints JSON with
 particle-steps per second for 1 and 2 numba threads, LIGGGHTS on 1 (and 2 MPI) cores, and the
-ratios, with the 2-thread speed-up this machine gives a kernel with nothing to share
-(``machine_ceiling_2_threads``): on a shared or hyperthreaded VM it is the bound for any code.
+ratios, with what this machine gives two cores: the 2-thread speed-up of an arithmetic kernel
+with nothing to share (``machine_ceiling_2_threads``) and, with ``--process-ceiling``, the
+throughput of two one-thread dem runs side by side (``two_process_ceiling``, the bound for this
+workload).
 
     python benchmarks/bench_dem.py [--steps 20000] [--repeats 2] [--no-liggghts]
+                                   [--process-ceiling] [--sort-every 1000]
 """
 
 from __future__ import annotations
@@ -77,6 +80,30 @@ def machine_ceiling(steps=2000, work=200):
         _ceiling_kernel(x, steps, work)
         sec[th] = min(sec.get(th, math.inf), time.perf_counter() - t)
     return sec[1] / sec[2]
+
+
+def two_process_ceiling(steps, sort_every=1000):
+    """Throughput of two one-thread dem runs side by side over one alone (2.0 at best).
+
+    Each process has its own memory, as MPI ranks have, so this is what the machine gives this
+    very workload on two cores with nothing shared: the bound for a threaded engine, and the
+    best an MPI code could do without communicating. (The arithmetic kernel of
+    :func:`machine_ceiling` is latency-bound, which hyperthreads hide well, so on a VM whose
+    vCPUs are hyperthread siblings it reads high.)"""
+    code = (f"import sys; sys.path.insert(0, {os.path.dirname(os.path.abspath(__file__))!r}); "
+            f"import bench_dem; print(bench_dem.bench_dem(1, {steps}, {sort_every})['seconds'])")
+
+    def spawn():
+        return subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+
+    def seconds(p):
+        out, _ = p.communicate()
+        return float(out.strip().splitlines()[-1])
+
+    alone = seconds(spawn())
+    pair = [spawn(), spawn()]
+    together = max(seconds(p) for p in pair)
+    return 2.0 * alone / together
 
 
 def bench_dem(threads, steps, sort_every=1000):
@@ -160,6 +187,8 @@ def main(argv=None):
     ap.add_argument("--no-liggghts", action="store_true")
     ap.add_argument("--repeats", type=int, default=2,
                     help="runs per thread and rank count, alternating; the best is kept")
+    ap.add_argument("--process-ceiling", action="store_true",
+                    help="also time two one-thread runs side by side (see two_process_ceiling)")
     ap.add_argument("--sort-every", type=int, default=1000,
                     help="steps between spatial sorts of the bodies (0: never; see dem.ordering)")
     args = ap.parse_args(argv)
@@ -167,6 +196,8 @@ def main(argv=None):
            "model": "hertz-mindlin + epsd2", "cpu_count": os.cpu_count(),
            "sort_every": args.sort_every, "versions": {"dem": dem.__version__}}
     out["machine_ceiling_2_threads"] = machine_ceiling()
+    if args.process_ceiling:
+        out["two_process_ceiling"] = two_process_ceiling(args.steps, args.sort_every)
     res = {}
     for _ in range(args.repeats):  # alternate, keep the best of each: the host's load drifts
         for th in (1, 2):
@@ -179,6 +210,9 @@ def main(argv=None):
                                     / res["1"]["particle_steps_per_s"])
     out["dem_speedup_over_machine_ceiling"] = (out["dem_speedup_2_threads"]
                                                / out["machine_ceiling_2_threads"])
+    if args.process_ceiling:
+        out["dem_speedup_over_two_process_ceiling"] = (out["dem_speedup_2_threads"]
+                                                       / out["two_process_ceiling"])
     if not args.no_liggghts:
         skin = build(1).skin
         lig = {}
