@@ -3,8 +3,9 @@
 The list holds every sphere pair ``i < j`` of different bodies closer than ``r_i + r_j + skin``;
 it stays valid until some sphere has moved ``0.4 skin`` (checked by the engine every step), so it
 is rebuilt only every few tens of steps, in O(N) by a counting sort of the spheres into cells at
-least ``2 r_max + skin`` wide. Pairs are keyed by ``i * 2**32 + j`` and sorted, so the contact
-history (tangential spring, rolling spring) of the old list is found again by binary search.
+least ``2 r_max + skin`` wide, searched in parallel blocks of spheres. Pairs are keyed by
+``i * 2**32 + j`` and sorted, so the contact history (tangential spring, rolling spring) of the
+old list is found again by one walk through both sorted key lists.
 Each sphere also gets a block of slots, one per pair it is in, in increasing pair order (CSR:
 ``sp_start``; ``pslot[p]`` the slots of pair ``p`` for its sphere i and its sphere j). The pair
 loop writes each side's force and torque into its slot, and the gather sums a sphere's block in
