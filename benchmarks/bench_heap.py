@@ -50,6 +50,9 @@ def _case(name, vt, save=None):
         "angle_particles_deg": round(run.angle.mean, 2),
         "angle_particles_std_deg": round(run.angle.std, 2),
         "angle_render_deg": round(sum(rendered) / len(rendered), 2) if rendered else None,
+        "render_views": [{"azimuth_deg": az, "mean_deg": v.get("mean_deg"),
+                          "error": v.get("error")}
+                         for az, v in zip((0.0, 45.0, 90.0, 135.0), views, strict=True)],
         "angle_liggghts_method": lig,
     }
 
