@@ -301,6 +301,21 @@ def _wall(s, w, q, t, dt, b, sx, sr, smat, bx, bv, bw, bm, wtype, wgeom, wmot, w
     return F0, F1, F2, T0, T1, T2, mr
 
 
+@njit(cache=True, inline="always")
+def _add_rows(rows, k0, k1, f0, f1, f2, t0, t1, t2, mr):
+    """The sums plus rows ``k0:k1`` of a slot array (force 0-2, torque 3-5, rolling
+    magnitude), added in order."""
+    for k in range(k0, k1):
+        f0 += rows[k, 0]
+        f1 += rows[k, 1]
+        f2 += rows[k, 2]
+        t0 += rows[k, 3]
+        t1 += rows[k, 4]
+        t2 += rows[k, 5]
+        mr += rows[k, S_ROLL]
+    return f0, f1, f2, t0, t1, t2, mr
+
+
 @njit(parallel=True, cache=True)
 def run_chunk(nsteps, t0, dt, gravity, skin,
               bx, bv, bL, bw, bq, bm, binv, bsph, bF, bT, broll, bfirst,
@@ -369,28 +384,11 @@ def run_chunk(nsteps, t0, dt, gravity, skin,
             T2 = 0.0
             mr = 0.0
             for s in range(bfirst[b], bfirst[b + 1]):
-                fs0 = 0.0
-                fs1 = 0.0
-                fs2 = 0.0
-                ts0 = 0.0
-                ts1 = 0.0
-                ts2 = 0.0
-                for k in range(sp_start[s], sp_start[s + 1]):  # empty slots hold zeros
-                    fs0 += sout[k, 0]
-                    fs1 += sout[k, 1]
-                    fs2 += sout[k, 2]
-                    ts0 += sout[k, 3]
-                    ts1 += sout[k, 4]
-                    ts2 += sout[k, 5]
-                    mr += sout[k, S_ROLL]
-                for q in range(wn_start[s], wn_start[s + 1]):  # then the walls, in order
-                    fs0 += wout[q, 0]
-                    fs1 += wout[q, 1]
-                    fs2 += wout[q, 2]
-                    ts0 += wout[q, 3]
-                    ts1 += wout[q, 4]
-                    ts2 += wout[q, 5]
-                    mr += wout[q, S_ROLL]
+                # its pair slots (empty ones hold zeros), then its walls, in order
+                fs0, fs1, fs2, ts0, ts1, ts2, mr = _add_rows(sout, sp_start[s], sp_start[s + 1],
+                                                             0.0, 0.0, 0.0, 0.0, 0.0, 0.0, mr)
+                fs0, fs1, fs2, ts0, ts1, ts2, mr = _add_rows(wout, wn_start[s], wn_start[s + 1],
+                                                             fs0, fs1, fs2, ts0, ts1, ts2, mr)
                 F0 += fs0
                 F1 += fs1
                 F2 += fs2
