@@ -632,7 +632,7 @@ class Simulation:
     # The state arrays (``bx``, ``sx``, ...) are in storage order, which the periodic sort
     # changes; these accessors return copies in body-id order (spheres grouped by body id).
     def _by_id(self, a):
-        return a[id_order(self.bid, self.bfirst)[0]]
+        return a[inverse(self.bid)]
 
     def _spheres_by_id(self, a):
         return a[id_order(self.bid, self.bfirst)[1]]
@@ -682,11 +682,11 @@ class Simulation:
 
     def set_body_omegas(self, ids, omegas):
         """Set the world angular velocities of bodies ``ids`` (their angular momenta follow)."""
-        ids = self._slots(ids)
-        w = _arr(omegas, (len(ids), 3), "omegas")
-        rot = quat.as_matrix(self.bq[ids])
-        mom = 1.0 / self.binv[ids]
-        self.bL[ids] = np.einsum("nij,nj,nkj,nk->ni", rot, mom, rot, w)
+        slots = self._slots(ids)
+        w = _arr(omegas, (len(slots), 3), "omegas")
+        rot = quat.as_matrix(self.bq[slots])
+        mom = 1.0 / self.binv[slots]
+        self.bL[slots] = np.einsum("nij,nj,nkj,nk->ni", rot, mom, rot, w)
         self._update_omega()
 
     def body_quaternions(self):
