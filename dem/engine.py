@@ -1,15 +1,20 @@
 """The time-stepping kernel: velocity Verlet over rigid bodies made of spheres.
 
 One call of :func:`run_chunk` advances the state by up to ``nsteps`` steps inside numba and
-returns early when the neighbour list needs rebuilding (status 1). Each step is
+returns early when the neighbour list needs rebuilding (status 1). It opens one parallel
+region with a block of work per thread (bodies, pairs and wall contacts split evenly) and
+separates the phases of each step with spin barriers (:mod:`dem.threads`):
 
-1. kick + drift (``prange`` over bodies): ``v += F dt/2m``, ``L += T dt/2``, ``x += v dt``, the
+1. kick + drift of the block's bodies: ``v += F dt/2m``, ``L += T dt/2``, ``x += v dt``, the
    orientation of clumps by a midpoint quaternion update with ``w = R I^-1 R^T L`` (full body
-   inertia in its principal frame), then the world positions of the member spheres;
-2. pair forces (``prange`` over the pair list): each pair writes the force and torque on each
-   of its two spheres into that sphere's slot for the pair (``sout``), and its contact history;
-3. gather + kick (``prange`` over bodies): each body sums its spheres' slot blocks, in their
-   fixed order, and its wall contacts, then kicks again.
+   inertia in its principal frame), then the world positions of the member spheres and their
+   travel since the last list build; barrier;
+2. the block's pairs: each pair writes the force and torque on each of its two spheres into
+   that sphere's slot for the pair (``sout``), and its contact history; then the block's
+   sphere-wall contacts (``wout``); barrier;
+3. gather + kick of the block's bodies: each body sums its spheres' slots and wall rows, in
+   their fixed order, then kicks again. Only the body's own block touches it until the next
+   drift, so no barrier follows.
 
 Nothing is summed by two threads into one place, so the result is bit-identical for the same
 input whatever the thread count. State arrays are structure-of-arrays, allocated by
@@ -20,6 +25,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit, prange
 
 from dem.contact.normal import hertz_normal, hertz_stiffness
@@ -35,6 +41,7 @@ from dem.contact.rolling import (
 from dem.contact.tangential import mindlin_tangential
 from dem.materials import P_BETA, P_ESTAR, P_ETAR, P_GSTAR, P_MUR, P_MUS
 from dem.quaternion import quat_matrix, quat_rotate_by
+from dem.threads import STATE_GO, SYNC_STATE, SYNC_USER, barrier, handshake
 from dem.walls import wall_contact, wall_offset, wall_velocity
 
 N_HIST = 6  # tangential spring (3) + rolling spring torque (3)
@@ -42,7 +49,12 @@ N_HIST = 6  # tangential spring (3) + rolling spring torque (3)
 # padding to 64 bytes, so that the gather reads a sphere's block as whole cache lines.
 N_SLOT = 8
 S_ROLL = 6
-STATUS_DONE, STATUS_REBUILD = 0, 1
+STATUS_DONE, STATUS_REBUILD, STATUS_ALONE = 0, 1, 2
+# run_chunk's entries in ``sync`` after the barrier counters: its result, then two rows of
+# per-block travel flags
+SYNC_DONE, SYNC_STATUS = SYNC_USER, SYNC_USER + 1
+SYNC_FLAGS = SYNC_USER + 2
+SYNC_ENTRIES = 2
 
 
 @njit(cache=True, inline="always")
@@ -316,110 +328,174 @@ def _add_rows(rows, k0, k1, f0, f1, f2, t0, t1, t2, mr):
     return f0, f1, f2, t0, t1, t2, mr
 
 
+@njit(cache=True, inline="always")
+def _drift(b, h, dt, bx, bv, bL, bw, bq, bm, binv, bsph, bF, bT, broll, bfirst, sx, soff):
+    """Kick + drift of body ``b`` and the world positions of its spheres."""
+    _kick(b, h, bv, bL, bm, bF, bT, broll, bq, binv, bsph)
+    for d in range(3):
+        bx[b, d] += bv[b, d] * dt
+    if bsph[b]:
+        w0, w1, w2 = _omega(b, bL, bq, binv, bsph)
+    else:
+        q0, q1, q2, q3 = bq[b, 0], bq[b, 1], bq[b, 2], bq[b, 3]
+        w0, w1, w2 = _omega_q(bL[b, 0], bL[b, 1], bL[b, 2], q0, q1, q2, q3, binv[b, 0],
+                              binv[b, 1], binv[b, 2])
+        m0, m1, m2, m3 = quat_rotate_by(q0, q1, q2, q3, w0, w1, w2, h)
+        w0, w1, w2 = _omega_q(bL[b, 0], bL[b, 1], bL[b, 2], m0, m1, m2, m3, binv[b, 0],
+                              binv[b, 1], binv[b, 2])
+        q0, q1, q2, q3 = quat_rotate_by(q0, q1, q2, q3, w0, w1, w2, dt)
+        bq[b, 0], bq[b, 1], bq[b, 2], bq[b, 3] = q0, q1, q2, q3
+        w0, w1, w2 = _omega(b, bL, bq, binv, bsph)
+    bw[b, 0], bw[b, 1], bw[b, 2] = w0, w1, w2
+    _place_spheres(b, bx, bq, bsph, bfirst, sx, soff)
+
+
+@njit(cache=True, inline="always")
+def _gather(b, h, gravity, lim2, bx, bv, bL, bw, bq, bm, binv, bsph, bF, bT, broll, bfirst, sx,
+            xbuild, sout, sp_start, wout, wn_start):
+    """Sum of the forces and torques on body ``b``, in a fixed order, then its second kick.
+    Returns how many of its spheres have moved more than ``sqrt(lim2)`` since the pair list
+    was built (here, where their positions are at hand, this check costs nothing)."""
+    moved = 0
+    F0 = bm[b] * gravity[0]
+    F1 = bm[b] * gravity[1]
+    F2 = bm[b] * gravity[2]
+    T0 = 0.0
+    T1 = 0.0
+    T2 = 0.0
+    mr = 0.0
+    for s in range(bfirst[b], bfirst[b + 1]):
+        # its pair slots (empty ones hold zeros), then its walls, in order
+        fs0, fs1, fs2, ts0, ts1, ts2, mr = _add_rows(sout, sp_start[s], sp_start[s + 1],
+                                                     0.0, 0.0, 0.0, 0.0, 0.0, 0.0, mr)
+        fs0, fs1, fs2, ts0, ts1, ts2, mr = _add_rows(wout, wn_start[s], wn_start[s + 1],
+                                                     fs0, fs1, fs2, ts0, ts1, ts2, mr)
+        F0 += fs0
+        F1 += fs1
+        F2 += fs2
+        r0 = sx[s, 0] - bx[b, 0]
+        r1 = sx[s, 1] - bx[b, 1]
+        r2 = sx[s, 2] - bx[b, 2]
+        T0 += ts0 + r1 * fs2 - r2 * fs1
+        T1 += ts1 + r2 * fs0 - r0 * fs2
+        T2 += ts2 + r0 * fs1 - r1 * fs0
+        d0 = sx[s, 0] - xbuild[s, 0]
+        d1 = sx[s, 1] - xbuild[s, 1]
+        d2 = sx[s, 2] - xbuild[s, 2]
+        if d0 * d0 + d1 * d1 + d2 * d2 > lim2:
+            moved += 1
+    bF[b, 0], bF[b, 1], bF[b, 2] = F0, F1, F2
+    bT[b, 0], bT[b, 1], bT[b, 2] = T0, T1, T2
+    broll[b] = mr
+    _kick(b, h, bv, bL, bm, bF, bT, broll, bq, binv, bsph)
+    w0, w1, w2 = _omega(b, bL, bq, binv, bsph)
+    bw[b, 0], bw[b, 1], bw[b, 2] = w0, w1, w2
+    return moved
+
+
 @njit(parallel=True, cache=True)
-def run_chunk(nsteps, t0, dt, gravity, skin,
+def run_chunk(nsteps, t0, dt, gravity, skin, nblocks, sync,
               bx, bv, bL, bw, bq, bm, binv, bsph, bF, bT, broll, bfirst,
               sx, soff, sr, smat, sbody, xbuild,
               pi, pj, pslot, phist, sout, pact, povl, sp_start,
               wtype, wgeom, wmot, wmat, whist, wf, wc, wt, wovl, wn_start, wn_sphere, wn_wall,
               wout, wbuild,
               tab, rolling, limit_force):
-    """Advance up to ``nsteps`` steps from time ``t0``; returns ``(steps_done, status)``.
+    """Advance up to ``nsteps`` steps from time ``t0`` on ``nblocks`` threads; returns
+    ``(steps_done, status)``.
 
-    ``status`` is 1 when a sphere or a wall has moved more than ``0.4 skin`` since the pair
-    list and the wall list ``wn_*`` were built (rebuild them and call again), else 0.
-    ``wbuild`` holds the wall displacements at that build.
+    ``status`` is 1 when the pair list and the wall list ``wn_*`` must be rebuilt before the
+    next step (then call again), 2 when the blocks could not run side by side (nothing was
+    done: call again with one block), else 0. ``wbuild`` holds the wall displacements at the
+    last build. ``sync`` is ``dem.threads.new_sync(SYNC_ENTRIES + 2 * nblocks)``, zeroed.
+
+    The lists are stale when a wall has moved more than ``0.4 skin`` since the build, or a
+    sphere did so one step before (:func:`last_step_moved` tells whether the last step of a
+    call flagged one). So a list serves until a sphere has travelled at most ``0.4 skin``
+    plus two steps' motion: valid while a step moves no sphere more than ``0.05 skin``
+    (``0.02`` radii at the default skin; a stable step moves it a few thousandths).
     """
     nb = bx.shape[0]
     npair = pi.shape[0]
+    nq = wn_sphere.shape[0]
     nw = wtype.shape[0]
     h = 0.5 * dt
     lim2 = (0.4 * skin) ** 2
-    t = t0
-    for step in range(nsteps):
-        # 1. kick + drift
-        for b in prange(nb):
-            _kick(b, h, bv, bL, bm, bF, bT, broll, bq, binv, bsph)
-            for d in range(3):
-                bx[b, d] += bv[b, d] * dt
-            if bsph[b]:
-                w0, w1, w2 = _omega(b, bL, bq, binv, bsph)
-            else:
-                q0, q1, q2, q3 = bq[b, 0], bq[b, 1], bq[b, 2], bq[b, 3]
-                w0, w1, w2 = _omega_q(bL[b, 0], bL[b, 1], bL[b, 2], q0, q1, q2, q3, binv[b, 0],
-                                      binv[b, 1], binv[b, 2])
-                m0, m1, m2, m3 = quat_rotate_by(q0, q1, q2, q3, w0, w1, w2, h)
-                w0, w1, w2 = _omega_q(bL[b, 0], bL[b, 1], bL[b, 2], m0, m1, m2, m3, binv[b, 0],
-                                      binv[b, 1], binv[b, 2])
-                q0, q1, q2, q3 = quat_rotate_by(q0, q1, q2, q3, w0, w1, w2, dt)
-                bq[b, 0], bq[b, 1], bq[b, 2], bq[b, 3] = q0, q1, q2, q3
-                w0, w1, w2 = _omega(b, bL, bq, binv, bsph)
-            bw[b, 0], bw[b, 1], bw[b, 2] = w0, w1, w2
-            _place_spheres(b, bx, bq, bsph, bfirst, sx, soff)
-        t = t0 + (step + 1) * dt
-        # 2. pair forces
-        for p in prange(npair):
-            _pair(p, dt, pi, pj, pslot, phist, sout, pact, povl, sx, sr, smat, sbody, bx, bv, bw,
-                  bm, tab, rolling, limit_force)
-        # 3. wall contacts, one per entry of the wall list, to ``wout`` for the gather (apart
-        # from it: the contact code inlined in the gather's loop made that loop slower for
-        # every sphere, near a wall or not)
-        for q in prange(wn_sphere.shape[0]):
-            s = wn_sphere[q]
-            a0, a1, a2, c0, c1, c2, m = _wall(s, wn_wall[q], q, t, dt, sbody[s], sx, sr, smat,
-                                              bx, bv, bw, bm, wtype, wgeom, wmot, wmat, whist,
-                                              wf, wc, wt, wovl, tab, rolling, limit_force)
-            wout[q, 0], wout[q, 1], wout[q, 2] = a0, a1, a2
-            wout[q, 3], wout[q, 4], wout[q, 5] = c0, c1, c2
-            wout[q, S_ROLL] = m
-        # 4. gather in fixed order + kick; each thread also checks its own spheres' travel
-        # (a serial check after the loop would pull every position line across cores)
-        moved = 0
-        for b in prange(nb):
-            F0 = bm[b] * gravity[0]
-            F1 = bm[b] * gravity[1]
-            F2 = bm[b] * gravity[2]
-            T0 = 0.0
-            T1 = 0.0
-            T2 = 0.0
-            mr = 0.0
-            for s in range(bfirst[b], bfirst[b + 1]):
-                # its pair slots (empty ones hold zeros), then its walls, in order
-                fs0, fs1, fs2, ts0, ts1, ts2, mr = _add_rows(sout, sp_start[s], sp_start[s + 1],
-                                                             0.0, 0.0, 0.0, 0.0, 0.0, 0.0, mr)
-                fs0, fs1, fs2, ts0, ts1, ts2, mr = _add_rows(wout, wn_start[s], wn_start[s + 1],
-                                                             fs0, fs1, fs2, ts0, ts1, ts2, mr)
-                F0 += fs0
-                F1 += fs1
-                F2 += fs2
-                r0 = sx[s, 0] - bx[b, 0]
-                r1 = sx[s, 1] - bx[b, 1]
-                r2 = sx[s, 2] - bx[b, 2]
-                T0 += ts0 + r1 * fs2 - r2 * fs1
-                T1 += ts1 + r2 * fs0 - r0 * fs2
-                T2 += ts2 + r0 * fs1 - r1 * fs0
-                d0 = sx[s, 0] - xbuild[s, 0]
-                d1 = sx[s, 1] - xbuild[s, 1]
-                d2 = sx[s, 2] - xbuild[s, 2]
+    for k in prange(nblocks):
+        if not handshake(sync, nblocks):
+            continue
+        # the block's share of bodies, pairs and wall contacts, as unsigned indices: with
+        # signed ones every array access in the loops below gets a negative-index test, which
+        # made a step 15 % slower (prange indices are known non-negative, these are not)
+        b0, b1 = np.uint64(nb * k // nblocks), np.uint64(nb * (k + 1) // nblocks)
+        p0, p1 = np.uint64(npair * k // nblocks), np.uint64(npair * (k + 1) // nblocks)
+        q0, q1 = np.uint64(nq * k // nblocks), np.uint64(nq * (k + 1) // nblocks)
+        passed = 0
+        done, status = nsteps, STATUS_DONE
+        for step in range(nsteps):
+            # 1. kick + drift of this block's bodies
+            for b in range(b0, b1):
+                _drift(b, h, dt, bx, bv, bL, bw, bq, bm, binv, bsph, bF, bT, broll, bfirst, sx,
+                       soff)
+            passed += 1
+            barrier(sync, nblocks, passed)
+            t = t0 + (step + 1) * dt
+            # 2. pair forces: each pair writes the force and torque on each of its spheres into
+            # that sphere's slot (``sout``); then this block's share of the wall list (``wout``)
+            for p in range(p0, p1):
+                _pair(p, dt, pi, pj, pslot, phist, sout, pact, povl, sx, sr, smat, sbody, bx,
+                      bv, bw, bm, tab, rolling, limit_force)
+            for q in range(q0, q1):
+                s = wn_sphere[q]
+                a0, a1, a2, c0, c1, c2, m = _wall(s, wn_wall[q], q, t, dt, sbody[s], sx, sr,
+                                                  smat, bx, bv, bw, bm, wtype, wgeom, wmot,
+                                                  wmat, whist, wf, wc, wt, wovl, tab, rolling,
+                                                  limit_force)
+                wout[q, 0], wout[q, 1], wout[q, 2] = a0, a1, a2
+                wout[q, 3], wout[q, 4], wout[q, 5] = c0, c1, c2
+                wout[q, S_ROLL] = m
+            passed += 1
+            barrier(sync, nblocks, passed)
+            # 3. gather in fixed order + kick, with the travel of the block's spheres. Bodies
+            # are this block's alone until the next drift, so no barrier follows.
+            moved = 0
+            for b in range(b0, b1):
+                moved += _gather(b, h, gravity, lim2, bx, bv, bL, bw, bq, bm, binv, bsph, bF,
+                                 bT, broll, bfirst, sx, xbuild, sout, sp_start, wout, wn_start)
+            sync[SYNC_FLAGS + (step % 2) * nblocks + k] = moved
+            # 4. are the lists still valid for the next step? The walls' travel is known to
+            # every block at once; the spheres' is read one step late, once this step's
+            # barriers have made every block's flags of the last step visible (a flag row is
+            # rewritten only after every block has read it). See run_chunk's docstring.
+            stale = False
+            for j in range(nblocks):
+                if sync[SYNC_FLAGS + ((step + 1) % 2) * nblocks + j] > 0:
+                    stale = True
+            for w in range(nw):
+                o0, o1, o2 = wall_offset(wmot, w, t)
+                d0 = o0 - wbuild[w, 0]
+                d1 = o1 - wbuild[w, 1]
+                d2 = o2 - wbuild[w, 2]
                 if d0 * d0 + d1 * d1 + d2 * d2 > lim2:
-                    moved += 1
-            bF[b, 0], bF[b, 1], bF[b, 2] = F0, F1, F2
-            bT[b, 0], bT[b, 1], bT[b, 2] = T0, T1, T2
-            broll[b] = mr
-            _kick(b, h, bv, bL, bm, bF, bT, broll, bq, binv, bsph)
-            w0, w1, w2 = _omega(b, bL, bq, binv, bsph)
-            bw[b, 0], bw[b, 1], bw[b, 2] = w0, w1, w2
-        # 5. are the pair list and the wall list still valid for the next step?
-        for w in range(nw):
-            o0, o1, o2 = wall_offset(wmot, w, t)
-            d0 = o0 - wbuild[w, 0]
-            d1 = o1 - wbuild[w, 1]
-            d2 = o2 - wbuild[w, 2]
-            if d0 * d0 + d1 * d1 + d2 * d2 > lim2:
-                return step + 1, STATUS_REBUILD
-        if moved > 0:
-            return step + 1, STATUS_REBUILD
-    return nsteps, STATUS_DONE
+                    stale = True
+            if stale:
+                done, status = step + 1, STATUS_REBUILD
+                break
+        if k == 0:
+            sync[SYNC_DONE] = done
+            sync[SYNC_STATUS] = status
+    if sync[SYNC_STATE] != STATE_GO:
+        return 0, STATUS_ALONE
+    return sync[SYNC_DONE], sync[SYNC_STATUS]
+
+
+def last_step_moved(sync, steps_done, nblocks):
+    """Did a sphere pass ``0.4 skin`` in the last step of a :func:`run_chunk` call (whose
+    flags that call did not read)?"""
+    if steps_done == 0:
+        return False
+    row = SYNC_FLAGS + ((steps_done - 1) % 2) * nblocks
+    return bool(sync[row:row + nblocks].any())
 
 
 @njit(cache=True)

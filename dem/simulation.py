@@ -22,8 +22,11 @@ from dem.clump import ClumpTemplate
 from dem.engine import (
     N_HIST,
     N_SLOT,
+    STATUS_ALONE,
     STATUS_REBUILD,
+    SYNC_ENTRIES,
     kinetic_energy,
+    last_step_moved,
     place_all_spheres,
     run_chunk,
 )
@@ -38,6 +41,7 @@ from dem.materials import (
     rayleigh_time_step,
 )
 from dem.ordering import cell_order, id_order, inverse, remap_pair_history, sphere_permutation
+from dem.threads import SYNC_USER, new_sync
 from dem.walls import LinearMotion, near_walls, wall_from_dict, wall_offsets, wall_to_dict
 
 STATE_VERSION = 2  # 2: bodies sorted in space, with their ids (``bid``)
@@ -141,6 +145,8 @@ class Simulation:
         if self.sort_every < 0:
             raise ValueError(f"sort_every must be >= 0, got {sort_every}")
         self._sorted_at = -1
+        self._sync = new_sync(0)  # barrier counters of run_chunk, sized in _advance
+        self._one_block = False  # set when this runtime's threads cannot run side by side
         self._skin = None if skin is None else float(skin)
         self._dt = None if dt is None else float(dt)
         self._dt_user = self._dt is not None
@@ -500,17 +506,33 @@ class Simulation:
         if self.sort_every > 0:  # stop at the next sorting step
             nsteps = min(nsteps, self.sort_every - self.step_count % self.sort_every)
         self._use_threads()
-        done, status = run_chunk(
-            nsteps, self._time, self.dt, self.gravity, self.skin,
-            self.bx, self.bv, self.bL, self.bw, self.bq, self.bm, self.binv, self.bsph, self.bF,
-            self.bT, self.broll, self.bfirst,
-            self.sx, self.soff, self.sr, self.smat, self.sbody, self._xbuild,
-            self._pi, self._pj, self._pslot, self._phist, self._sout, self._pact, self._povl,
-            self._sp_start,
-            self.wtype, self.wgeom, self.wmot, self.wmat, self.whist, self.wf, self.wc, self.wt,
-            self.wovl, self._wn_start, self._wn_sphere, self._wn_wall, self._wout, self._wbuild,
-            self._tab, self.model.rolling_code,
-            1 if self.model.limit_force else 0)
+        blocks = 1 if self._one_block else numba.get_num_threads()
+        while True:
+            entries = SYNC_ENTRIES + 2 * blocks  # result, then two rows of travel flags
+            if self._sync.size != SYNC_USER + entries:
+                self._sync = new_sync(entries)
+            self._sync[:] = 0
+            done, status = run_chunk(
+                nsteps, self._time, self.dt, self.gravity, self.skin, blocks, self._sync,
+                self.bx, self.bv, self.bL, self.bw, self.bq, self.bm, self.binv, self.bsph,
+                self.bF, self.bT, self.broll, self.bfirst,
+                self.sx, self.soff, self.sr, self.smat, self.sbody, self._xbuild,
+                self._pi, self._pj, self._pslot, self._phist, self._sout, self._pact,
+                self._povl, self._sp_start,
+                self.wtype, self.wgeom, self.wmot, self.wmat, self.whist, self.wf, self.wc,
+                self.wt, self.wovl, self._wn_start, self._wn_sphere, self._wn_wall, self._wout,
+                self._wbuild,
+                self._tab, self.model.rolling_code,
+                1 if self.model.limit_force else 0)
+            if status != STATUS_ALONE:
+                break
+            if blocks == 1:  # one block always meets itself: this would be a bug
+                raise RuntimeError("dem.engine.run_chunk could not start on one thread")
+            warnings.warn(f"the {blocks} threads of numba's {numba.threading_layer()!r} "
+                          "threading layer did not run side by side; this simulation goes on "
+                          "on one thread (NUMBA_THREADING_LAYER=omp runs them together)",
+                          DemWarning, stacklevel=4)
+            self._one_block, blocks = True, 1
         self.step_count += done
         self._time = self._t0 + (self.step_count - self._steps_at_t0) * self.dt
         ov = max(self._povl.max(initial=0.0), self.wovl.max(initial=0.0))
@@ -523,7 +545,7 @@ class Simulation:
                 "slower walls or insertion without initial overlaps.")
         self._povl[:] = 0.0
         self.wovl[:] = 0.0
-        if status == STATUS_REBUILD:
+        if status == STATUS_REBUILD or last_step_moved(self._sync, done, blocks):
             self._dirty = True
         return done
 
