@@ -41,7 +41,7 @@ from dem.contact.rolling import (
 from dem.contact.tangential import mindlin_tangential
 from dem.materials import P_BETA, P_ESTAR, P_ETAR, P_GSTAR, P_MUR, P_MUS
 from dem.quaternion import quat_matrix, quat_rotate_by
-from dem.threads import STATE_GO, SYNC_STATE, SYNC_USER, barrier, handshake
+from dem.threads import STATE_GO, SYNC_STATE, SYNC_USER, barrier, handshake, new_sync
 from dem.walls import wall_contact, wall_offset, wall_velocity
 
 N_HIST = 6  # tangential spring (3) + rolling spring torque (3)
@@ -51,10 +51,9 @@ N_SLOT = 8
 S_ROLL = 6
 STATUS_DONE, STATUS_REBUILD, STATUS_ALONE = 0, 1, 2
 # run_chunk's entries in ``sync`` after the barrier counters: its result, then two rows of
-# per-block travel flags
+# per-block travel flags (see chunk_sync)
 SYNC_DONE, SYNC_STATUS = SYNC_USER, SYNC_USER + 1
 SYNC_FLAGS = SYNC_USER + 2
-SYNC_ENTRIES = 2
 
 
 @njit(cache=True, inline="always")
@@ -407,7 +406,7 @@ def run_chunk(nsteps, t0, dt, gravity, skin, nblocks, sync,
     ``status`` is 1 when the pair list and the wall list ``wn_*`` must be rebuilt before the
     next step (then call again), 2 when the blocks could not run side by side (nothing was
     done: call again with one block), else 0. ``wbuild`` holds the wall displacements at the
-    last build. ``sync`` is ``dem.threads.new_sync(SYNC_ENTRIES + 2 * nblocks)``, zeroed.
+    last build. ``sync`` is ``chunk_sync(nblocks)``, zeroed.
 
     The lists are stale when a wall has moved more than ``0.4 skin`` since the build, or a
     sphere did so one step before (:func:`last_step_moved` tells whether the last step of a
@@ -487,6 +486,12 @@ def run_chunk(nsteps, t0, dt, gravity, skin, nblocks, sync,
     if sync[SYNC_STATE] != STATE_GO:
         return 0, STATUS_ALONE
     return sync[SYNC_DONE], sync[SYNC_STATUS]
+
+
+def chunk_sync(nblocks):
+    """The zeroed ``sync`` array of :func:`run_chunk` on ``nblocks`` blocks: the barrier
+    counters, the result, and a row of travel flags per step parity."""
+    return new_sync(SYNC_FLAGS - SYNC_USER + 2 * nblocks)
 
 
 def last_step_moved(sync, steps_done, nblocks):

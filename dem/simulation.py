@@ -24,7 +24,7 @@ from dem.engine import (
     N_SLOT,
     STATUS_ALONE,
     STATUS_REBUILD,
-    SYNC_ENTRIES,
+    chunk_sync,
     kinetic_energy,
     last_step_moved,
     place_all_spheres,
@@ -41,7 +41,6 @@ from dem.materials import (
     rayleigh_time_step,
 )
 from dem.ordering import cell_order, id_order, inverse, remap_pair_history, sphere_permutation
-from dem.threads import SYNC_USER, new_sync
 from dem.walls import LinearMotion, near_walls, wall_from_dict, wall_offsets, wall_to_dict
 
 STATE_VERSION = 2  # 2: bodies sorted in space, with their ids (``bid``)
@@ -145,7 +144,7 @@ class Simulation:
         if self.sort_every < 0:
             raise ValueError(f"sort_every must be >= 0, got {sort_every}")
         self._sorted_at = -1
-        self._sync = new_sync(0)  # barrier counters of run_chunk, sized in _advance
+        self._sync, self._sync_blocks = chunk_sync(1), 1  # run_chunk's barrier counters
         self._one_block = False  # set when this runtime's threads cannot run side by side
         self._skin = None if skin is None else float(skin)
         self._dt = None if dt is None else float(dt)
@@ -508,9 +507,8 @@ class Simulation:
         self._use_threads()
         blocks = 1 if self._one_block else numba.get_num_threads()
         while True:
-            entries = SYNC_ENTRIES + 2 * blocks  # result, then two rows of travel flags
-            if self._sync.size != SYNC_USER + entries:
-                self._sync = new_sync(entries)
+            if self._sync_blocks != blocks:
+                self._sync, self._sync_blocks = chunk_sync(blocks), blocks
             self._sync[:] = 0
             done, status = run_chunk(
                 nsteps, self._time, self.dt, self.gravity, self.skin, blocks, self._sync,
