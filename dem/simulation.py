@@ -146,6 +146,7 @@ class Simulation:
         self._sorted_at = -1
         self._sync, self._sync_blocks = chunk_sync(1), 1  # run_chunk's barrier counters
         self._one_block = False  # set when this runtime's threads cannot run side by side
+        self._warned_fast = False
         self._skin = None if skin is None else float(skin)
         self._dt = None if dt is None else float(dt)
         self._dt_user = self._dt is not None
@@ -543,9 +544,26 @@ class Simulation:
                 "slower walls or insertion without initial overlaps.")
         self._povl[:] = 0.0
         self.wovl[:] = 0.0
+        self._check_step_travel()
         if status == STATUS_REBUILD or last_step_moved(self._sync, done, blocks):
             self._dirty = True
         return done
+
+    def _check_step_travel(self):
+        """Warn (once) when a sphere moves more than 0.05 skin a step: the neighbour list acts
+        on a sphere's travel one step late, and beyond that it may miss a contact."""
+        if self._warned_fast or self.n_spheres == 0:
+            return
+        b = self.sbody
+        speed = (np.sqrt(np.einsum("ij,ij->i", self.bv, self.bv))[b]
+                 + np.sqrt(np.einsum("ij,ij->i", self.bw, self.bw))[b]
+                 * np.sqrt(np.einsum("ij,ij->i", self.soff, self.soff)))
+        fastest = float(speed.max()) * self.dt
+        if fastest > 0.05 * self.skin:
+            self._warned_fast = True
+            warnings.warn(f"a sphere moves {fastest:.3g} m a step, more than 0.05 skin "
+                          f"({0.05 * self.skin:.3g} m): the neighbour list may miss contacts; "
+                          "use a smaller dt or a larger skin", DemWarning, stacklevel=4)
 
     def _prepare(self):
         if self._t0 == 0.0 and self.step_count == 0:

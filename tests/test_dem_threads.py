@@ -115,9 +115,20 @@ def test_lists_are_rebuilt_within_two_steps_of_travel_past_the_trigger(monkeypat
 
     monkeypatch.setattr(sim, "_rebuild", spy)
     sim.sort_every = 0
-    for _ in range(700 // call_steps + 1):
-        sim.step(call_steps)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", dem.DemWarning)  # within the bound: no warning
+        for _ in range(700 // call_steps + 1):
+            sim.step(call_steps)
     assert step / sim.skin == pytest.approx(0.0375)
     assert len(travels) >= 5
     for travel in travels:
         assert 0.4 * sim.skin < travel <= 0.4 * sim.skin + 2 * step * (1 + 1e-9)
+
+
+def test_a_step_beyond_the_travel_bound_is_warned_of():
+    sim = _two_spheres(threads=1, speed=25.0)  # 0.0625 skin a step
+    with pytest.warns(dem.DemWarning, match="more than 0.05 skin"):
+        sim.step(10)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", dem.DemWarning)  # once per simulation
+        sim.step(10)
