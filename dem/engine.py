@@ -7,14 +7,14 @@ separates the phases of each step with spin barriers (:mod:`dem.threads`):
 
 1. kick + drift of the block's bodies: ``v += F dt/2m``, ``L += T dt/2``, ``x += v dt``, the
    orientation of clumps by a midpoint quaternion update with ``w = R I^-1 R^T L`` (full body
-   inertia in its principal frame), then the world positions of the member spheres and their
-   travel since the last list build; barrier;
+   inertia in its principal frame), then the world positions of the member spheres; barrier;
 2. the block's pairs: each pair writes the force and torque on each of its two spheres into
    that sphere's slot for the pair (``sout``), and its contact history; then the block's
    sphere-wall contacts (``wout``); barrier;
 3. gather + kick of the block's bodies: each body sums its spheres' slots and wall rows, in
-   their fixed order, then kicks again. Only the body's own block touches it until the next
-   drift, so no barrier follows.
+   their fixed order, then kicks again; the block counts its spheres' travel since the last
+   list build, which every block reads one step later. Only the body's own block touches it
+   until the next drift, so no barrier follows.
 
 Nothing is summed by two threads into one place, so the result is bit-identical for the same
 input whatever the thread count. State arrays are structure-of-arrays, allocated by

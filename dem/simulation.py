@@ -144,7 +144,6 @@ class Simulation:
         if self.sort_every < 0:
             raise ValueError(f"sort_every must be >= 0, got {sort_every}")
         self._sorted_at = -1
-        self._sync, self._sync_blocks = chunk_sync(1), 1  # run_chunk's barrier counters
         self._one_block = False  # set when this runtime's threads cannot run side by side
         self._warned_fast = False
         self._skin = None if skin is None else float(skin)
@@ -508,11 +507,9 @@ class Simulation:
         self._use_threads()
         blocks = 1 if self._one_block else numba.get_num_threads()
         while True:
-            if self._sync_blocks != blocks:
-                self._sync, self._sync_blocks = chunk_sync(blocks), blocks
-            self._sync[:] = 0
+            sync = chunk_sync(blocks)  # zeroed barrier counters, result and travel flags
             done, status = run_chunk(
-                nsteps, self._time, self.dt, self.gravity, self.skin, blocks, self._sync,
+                nsteps, self._time, self.dt, self.gravity, self.skin, blocks, sync,
                 self.bx, self.bv, self.bL, self.bw, self.bq, self.bm, self.binv, self.bsph,
                 self.bF, self.bT, self.broll, self.bfirst,
                 self.sx, self.soff, self.sr, self.smat, self.sbody, self._xbuild,
@@ -545,7 +542,7 @@ class Simulation:
         self._povl[:] = 0.0
         self.wovl[:] = 0.0
         self._check_step_travel()
-        if status == STATUS_REBUILD or last_step_moved(self._sync, done, blocks):
+        if status == STATUS_REBUILD or last_step_moved(sync, done, blocks):
             self._dirty = True
         return done
 
