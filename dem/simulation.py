@@ -64,6 +64,17 @@ def _zeros_aligned(shape, align=64):
     return buf[off:off + n].reshape(shape)
 
 
+def _slot_rows(buf, rows):
+    """``(buffer, rows [:rows] of it)``: the slot rows of a new list, taken from the
+    cache-line-aligned ``buf`` while it has room, else from a new one half as large again.
+
+    Reused, not zeroed, because the kernel writes every slot in the first step after a build
+    (every pair starts active); a fresh zeroed array cost 80 us a rebuild in page faults."""
+    if buf is None or buf.shape[0] < rows:
+        buf = _zeros_aligned((rows + rows // 2 + 16, N_SLOT))
+    return buf, buf[:rows]
+
+
 def _versions():
     try:
         from reposekit.io import versions
@@ -192,6 +203,7 @@ class Simulation:
         self._factory_next = []
         self._keys = np.zeros(0, np.int64)
         self._phist = np.zeros((0, N_HIST))
+        self._sout_buf = self._wout_buf = None  # see _slot_rows
         self._dirty = True
         self.max_overlap_seen = 0.0
 
@@ -458,13 +470,13 @@ class Simulation:
         self._pi, self._pj, self._keys, self._phist = pi, pj, keys, hist
         self._sp_start, self._pslot = sps, pslot
         m = len(pi)
-        self._sout = _zeros_aligned((2 * m, N_SLOT))
+        self._sout_buf, self._sout = _slot_rows(self._sout_buf, 2 * m)
         self._pact = np.ones(m, np.int64)  # first evaluation clears stale history
         self._povl = np.zeros(m)
         self._xbuild = self.sx.copy()
         self._wn_start, self._wn_sphere, self._wn_wall = near_walls(
             self.sx, self.sr, self.skin, self.wtype, self.wgeom, self.wmot, self._time)
-        self._wout = _zeros_aligned((len(self._wn_sphere), N_SLOT))
+        self._wout_buf, self._wout = _slot_rows(self._wout_buf, len(self._wn_sphere))
         self.wovl = np.zeros(len(self._wn_sphere))
         self._wbuild = wall_offsets(self.wmot, self._time)
         self._dirty = False
