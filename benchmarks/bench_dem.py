@@ -9,7 +9,7 @@ particle-steps per second for 1 and 2 numba threads, LIGGGHTS on 1 (and 2 MPI) c
 ratios, with what this machine gives two cores: the 2-thread speed-up of an arithmetic kernel
 with nothing to share (``machine_ceiling_2_threads``) and, with ``--process-ceiling``, the
 throughput of two one-thread dem runs side by side (``two_process_ceiling``, the bound for this
-workload).
+workload). The best of ``--repeats`` alternating runs is kept; ``*_every_repeat`` lists them all.
 
     python benchmarks/bench_dem.py [--steps 20000] [--repeats 2] [--no-liggghts]
                                    [--process-ceiling] [--sort-every 1000]
@@ -82,6 +82,17 @@ def machine_ceiling(steps=2000, work=200):
     return sec[1] / sec[2]
 
 
+def run_side_by_side(threads, steps, copies, sort_every=1000):
+    """Seconds that each of ``copies`` processes, started together, takes for ``steps`` steps
+    of the bed on ``threads`` threads (the build is not timed)."""
+    code = (f"import sys; sys.path.insert(0, {os.path.dirname(os.path.abspath(__file__))!r}); "
+            f"import bench_dem; "
+            f"print(bench_dem.bench_dem({threads}, {steps}, {sort_every})['seconds'])")
+    procs = [subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+             for _ in range(copies)]
+    return [float(p.communicate()[0].strip().splitlines()[-1]) for p in procs]
+
+
 def two_process_ceiling(steps, sort_every=1000):
     """Throughput of two one-thread dem runs side by side over one alone (2.0 at best).
 
@@ -90,19 +101,8 @@ def two_process_ceiling(steps, sort_every=1000):
     best an MPI code could do without communicating. (The arithmetic kernel of
     :func:`machine_ceiling` is latency-bound, which hyperthreads hide well, so on a VM whose
     vCPUs are hyperthread siblings it reads high.)"""
-    code = (f"import sys; sys.path.insert(0, {os.path.dirname(os.path.abspath(__file__))!r}); "
-            f"import bench_dem; print(bench_dem.bench_dem(1, {steps}, {sort_every})['seconds'])")
-
-    def spawn():
-        return subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
-
-    def seconds(p):
-        out, _ = p.communicate()
-        return float(out.strip().splitlines()[-1])
-
-    alone = seconds(spawn())
-    pair = [spawn(), spawn()]
-    together = max(seconds(p) for p in pair)
+    alone = run_side_by_side(1, steps, 1, sort_every)[0]
+    together = max(run_side_by_side(1, steps, 2, sort_every))
     return 2.0 * alone / together
 
 
@@ -199,13 +199,16 @@ def main(argv=None):
     if args.process_ceiling:
         out["two_process_ceiling"] = two_process_ceiling(args.steps, args.sort_every)
     res = {}
+    every = {"1": [], "2": []}  # every repeat's throughput: the spread the host's load gives
     for _ in range(args.repeats):  # alternate, keep the best of each: the host's load drifts
         for th in (1, 2):
             r = bench_dem(th, args.steps, args.sort_every)
+            every[str(th)].append(r["particle_steps_per_s"])
             best = res.get(str(th))
             if best is None or r["particle_steps_per_s"] > best["particle_steps_per_s"]:
                 res[str(th)] = r
     out["dem"] = res
+    out["dem_every_repeat"] = every
     out["dem_speedup_2_threads"] = (res["2"]["particle_steps_per_s"]
                                     / res["1"]["particle_steps_per_s"])
     out["dem_speedup_over_machine_ceiling"] = (out["dem_speedup_2_threads"]
@@ -216,9 +219,12 @@ def main(argv=None):
     if not args.no_liggghts:
         skin = build(1).skin
         lig = {}
+        lig_every = {"1": [], "2": []}
         for _ in range(args.repeats):
             for n in (1, 2):
                 r = bench_liggghts(n, args.steps, skin)
+                if r and "particle_steps_per_s" in r:
+                    lig_every[str(n)].append(r["particle_steps_per_s"])
                 best = lig.get(str(n))
                 if best is None or (r and "particle_steps_per_s" in r and r["particle_steps_per_s"]
                                     > best.get("particle_steps_per_s", 0.0)):
@@ -229,6 +235,7 @@ def main(argv=None):
             out["liggghts"] = "not installed (apt-get install liggghts)"
         else:
             out["liggghts"] = lig
+            out["liggghts_every_repeat"] = lig_every
             if "particle_steps_per_s" in lig["1"]:
                 out["ratio_dem1_over_liggghts1"] = (res["1"]["particle_steps_per_s"]
                                                     / lig["1"]["particle_steps_per_s"])

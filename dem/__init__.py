@@ -11,10 +11,14 @@ import os as _os
 
 import numba as _numba
 
-# The engine runs a few short parallel regions per step; OpenMP's barriers cost far less than
-# TBB's for that (measured 5x on a shared 2-core VM). Prefer it unless the user chose a layer.
+# The engine opens one parallel region per kernel call; OpenMP starts one far faster than TBB
+# (measured 5x on a shared 2-core VM). Prefer it unless the user chose a layer.
 if not ({"NUMBA_THREADING_LAYER", "NUMBA_THREADING_LAYER_PRIORITY"} & set(_os.environ)):
     _numba.config.THREADING_LAYER_PRIORITY = ["omp", "tbb", "workqueue"]
+# Between kernel calls (rebuilds, Python) OpenMP's idle threads would spin, taking cores from
+# whatever else runs: two 2-thread runs side by side on 2 cores took 2.7x as long a step as
+# two 1-thread runs. Passive idle threads sleep instead, and cost no measurable speed alone.
+_os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 from dem.clump import ClumpTemplate
 from dem.factory import BoxRegion, CylinderRegion, Factory

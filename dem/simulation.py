@@ -11,7 +11,9 @@ import json
 import math
 import os
 import platform
+import time
 import warnings
+from contextlib import contextmanager
 from pathlib import Path
 
 import numba
@@ -41,6 +43,7 @@ from dem.materials import (
     rayleigh_time_step,
 )
 from dem.ordering import cell_order, id_order, inverse, remap_pair_history, sphere_permutation
+from dem.tuning import ThreadChooser
 from dem.walls import LinearMotion, near_walls, wall_from_dict, wall_offsets, wall_to_dict
 
 STATE_VERSION = 2  # 2: bodies sorted in space, with their ids (``bid``)
@@ -62,6 +65,17 @@ def _zeros_aligned(shape, align=64):
     buf = np.zeros(n + align // 8)
     off = (-buf.ctypes.data % align) // 8
     return buf[off:off + n].reshape(shape)
+
+
+@contextmanager
+def _numba_threads(n):
+    """Numba's thread count set to ``n`` for a block, then back to what it was."""
+    before = numba.get_num_threads()
+    numba.set_num_threads(n)
+    try:
+        yield
+    finally:
+        numba.set_num_threads(before)
 
 
 def _slot_rows(buf, rows):
@@ -116,7 +130,9 @@ class Simulation:
     seed : int
         Seeds random orientations (factories have their own seeds).
     threads : int, optional
-        Numba threads (``numba.set_num_threads``) for this simulation's steps.
+        Threads for this simulation's steps (1 to numba's ``NUMBA_NUM_THREADS``). ``None``
+        (default): chosen as it runs, among numba's current thread count and its halvings,
+        by measured speed (:mod:`dem.tuning`); results are the same bits on any count.
     skin : float, optional
         Verlet skin of the neighbour list; default 0.4 times the smallest radius.
     dt_fraction : float
@@ -148,6 +164,11 @@ class Simulation:
         self.seed = int(seed)
         self.rng = np.random.default_rng(self.seed)
         self.threads = None if threads is None else int(threads)
+        if self.threads is not None and not 1 <= self.threads <= numba.config.NUMBA_NUM_THREADS:
+            raise ValueError(f"threads={threads}: numba runs 1 to "
+                             f"{numba.config.NUMBA_NUM_THREADS} threads on this machine "
+                             "(NUMBA_NUM_THREADS)")
+        self._chooser = None  # a ThreadChooser when threads is None, made at the first step
         self.dt_fraction = float(dt_fraction)
         self.max_overlap = float(max_overlap)
         self.chunk = int(chunk)
@@ -156,6 +177,7 @@ class Simulation:
             raise ValueError(f"sort_every must be >= 0, got {sort_every}")
         self._sorted_at = -1
         self._one_block = False  # set when this runtime's threads cannot run side by side
+        self._threads_used = None
         self._warned_fast = False
         self._skin = None if skin is None else float(skin)
         self._dt = None if dt is None else float(dt)
@@ -463,10 +485,10 @@ class Simulation:
 
     # ------------------------------------------------------------------ running
     def _rebuild(self):
-        self._use_threads()
-        pi, pj, keys, hist, sps, pslot = build_pairs(self.sx, self.sr, self.sbody, self.skin,
-                                                     self._keys, self._phist,
-                                                     numba.get_num_threads())
+        n = self._thread_count()
+        with _numba_threads(n):
+            pi, pj, keys, hist, sps, pslot = build_pairs(self.sx, self.sr, self.sbody,
+                                                         self.skin, self._keys, self._phist, n)
         self._pi, self._pj, self._keys, self._phist = pi, pj, keys, hist
         self._sp_start, self._pslot = sps, pslot
         m = len(pi)
@@ -485,9 +507,20 @@ class Simulation:
                     "broll", "bmat", "bid")
     _SPHERE_ARRAYS = ("sx", "soff", "sr", "smat", "whist", "wf", "wc", "wt")
 
-    def _use_threads(self):
+    def _thread_count(self):
+        """Threads (blocks) for the next kernel call and rebuild."""
+        if self._one_block:
+            return 1
         if self.threads is not None:
-            numba.set_num_threads(self.threads)
+            return self.threads
+        if self._chooser is None:
+            self._chooser = ThreadChooser(numba.get_num_threads())
+        return self._chooser.next()
+
+    @property
+    def threads_used(self):
+        """The thread count of the last kernel call (see ``threads``)."""
+        return self._threads_used
 
     def _sort_due(self):
         return (self.sort_every > 0 and self.n_bodies > 1 and self._sorted_at != self.step_count
@@ -516,22 +549,23 @@ class Simulation:
     def _advance(self, nsteps):
         if self.sort_every > 0:  # stop at the next sorting step
             nsteps = min(nsteps, self.sort_every - self.step_count % self.sort_every)
-        self._use_threads()
-        blocks = 1 if self._one_block else numba.get_num_threads()
         while True:
+            blocks = self._thread_count()
             sync = chunk_sync(blocks)  # zeroed barrier counters, result and travel flags
-            done, status = run_chunk(
-                nsteps, self._time, self.dt, self.gravity, self.skin, blocks, sync,
-                self.bx, self.bv, self.bL, self.bw, self.bq, self.bm, self.binv, self.bsph,
-                self.bF, self.bT, self.broll, self.bfirst,
-                self.sx, self.soff, self.sr, self.smat, self.sbody, self._xbuild,
-                self._pi, self._pj, self._pslot, self._phist, self._sout, self._pact,
-                self._povl, self._sp_start,
-                self.wtype, self.wgeom, self.wmot, self.wmat, self.whist, self.wf, self.wc,
-                self.wt, self.wovl, self._wn_start, self._wn_sphere, self._wn_wall, self._wout,
-                self._wbuild,
-                self._tab, self.model.rolling_code,
-                1 if self.model.limit_force else 0)
+            started = time.perf_counter()
+            with _numba_threads(blocks):
+                done, status = run_chunk(
+                    nsteps, self._time, self.dt, self.gravity, self.skin, blocks, sync,
+                    self.bx, self.bv, self.bL, self.bw, self.bq, self.bm, self.binv, self.bsph,
+                    self.bF, self.bT, self.broll, self.bfirst,
+                    self.sx, self.soff, self.sr, self.smat, self.sbody, self._xbuild,
+                    self._pi, self._pj, self._pslot, self._phist, self._sout, self._pact,
+                    self._povl, self._sp_start,
+                    self.wtype, self.wgeom, self.wmot, self.wmat, self.whist, self.wf, self.wc,
+                    self.wt, self.wovl, self._wn_start, self._wn_sphere, self._wn_wall, self._wout,
+                    self._wbuild,
+                    self._tab, self.model.rolling_code,
+                    1 if self.model.limit_force else 0)
             if status != STATUS_ALONE:
                 break
             if blocks == 1:  # one block always meets itself: this would be a bug
@@ -540,7 +574,10 @@ class Simulation:
                           "threading layer did not run side by side; this simulation goes on "
                           "on one thread (NUMBA_THREADING_LAYER=omp runs them together)",
                           DemWarning, stacklevel=4)
-            self._one_block, blocks = True, 1
+            self._one_block = True
+        self._threads_used = blocks
+        if self._chooser is not None:
+            self._chooser.record(blocks, done, time.perf_counter() - started)
         self.step_count += done
         self._time = self._t0 + (self.step_count - self._steps_at_t0) * self.dt
         ov = max(self._povl.max(initial=0.0), self.wovl.max(initial=0.0))
@@ -587,7 +624,7 @@ class Simulation:
         """Advance by ``duration`` seconds.
 
         ``progress``: ``True`` shows a tqdm bar; a callable gets ``(time, info)`` about every
-        1 % of the run (info: step, bodies, kinetic_energy, max_overlap).
+        1 % of the run (info: step, bodies, kinetic_energy, max_overlap, threads).
         """
         if duration < 0:
             raise ValueError("duration must be >= 0")
@@ -630,7 +667,8 @@ class Simulation:
                     next_report += report_every
                     cb(self._time, {"step": self.step_count, "bodies": self.n_bodies,
                                     "kinetic_energy": self.kinetic_energy(),
-                                    "max_overlap": self.max_overlap_seen})
+                                    "max_overlap": self.max_overlap_seen,
+                                    "threads": self._threads_used})
         finally:
             if bar is not None:
                 bar.close()
@@ -801,9 +839,15 @@ class Simulation:
             d = dict(d)
             pair = tuple(d.pop("pair"))
             inter[pair] = Interaction(**d)
+        threads = meta["threads"]
+        if threads is not None and threads > numba.config.NUMBA_NUM_THREADS:
+            warnings.warn(f"{path}: saved to run on {threads} threads, but numba runs at most "
+                          f"{numba.config.NUMBA_NUM_THREADS} here; choosing the count as it runs",
+                          DemWarning, stacklevel=2)
+            threads = None
         sim = cls(mats, inter, model=ContactModel(**meta["model"]), gravity=meta["gravity"],
                   dt=meta["dt"], domain=meta["domain"], seed=meta["seed"],
-                  threads=meta["threads"], skin=meta["skin"], dt_fraction=meta["dt_fraction"],
+                  threads=threads, skin=meta["skin"], dt_fraction=meta["dt_fraction"],
                   max_overlap=meta["max_overlap"], chunk=meta["chunk"],
                   sort_every=meta.get("sort_every", 0))
         sim._sorted_at = meta.get("sorted_at", -1)

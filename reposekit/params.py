@@ -385,15 +385,15 @@ class Run:
         Number of replicate runs, each with its own random seed (``random_seed + i``).
     random_seed : int
     threads : int or None
-        Numba threads for the engine (None: numba's default, all cores). Default 1: heaps of a
-        few thousand seeds gain little from threads, and threads competing for busy cores slow
-        the engine many-fold (measured 50x on a loaded 2-core machine); run repeats in parallel
-        processes instead.
+        Threads for the engine. None (the default, ``"auto"`` in the file): chosen as it runs,
+        among all cores and fewer, by measured speed (``dem.tuning``), which matters when the
+        cores are shared: a fixed 2 threads beside other work ran slower than 1 thread. The
+        results are the same bits on any count.
     """
 
     repeats: int = 1
     random_seed: int = 0
-    threads: int | None = 1
+    threads: int | None = None
 
     def check(self, where: str) -> None:
         _count(where, "repeats", self.repeats)
@@ -561,8 +561,8 @@ def _build(cls, table, where):
     kw = {}
     for k, v in table.items():
         default = names[k].default
-        if v == "auto" and default is None:
-            v = None  # "auto" spells None in the file (e.g. dt = "auto")
+        if v == "auto" and (default is None or "None" in str(names[k].type)):
+            v = None  # "auto" spells None in the file (dt = "auto", threads = "auto")
         elif isinstance(v, int) and not isinstance(v, bool) and isinstance(default, float):
             v = float(v)  # 1 for 1.0
         elif isinstance(v, list):

@@ -49,6 +49,13 @@ def test_example_values(repo_dir):
     assert red.scenario.cylinder_lift.count <= 500
 
 
+def test_auto_spells_none_where_a_field_takes_none():
+    assert P.loads_params('[run]\nthreads = "auto"\n').run.threads is None
+    assert P.loads_params("[run]\nthreads = 2\n").run.threads == 2
+    with pytest.raises(P.ParamError, match="repeats: must be an integer"):
+        P.loads_params('[run]\nrepeats = "auto"\n')
+
+
 @pytest.mark.parametrize("text, match", [
     ("[parameters]\nmu_s_p = 0.3\n", r"t\.toml: \[parameters\]: unknown key.*mu_s_p"),
     ("[parameters]\nG_p = 15.47\n", r"G_p = 15.47: this looks like MPa"),
