@@ -17,7 +17,8 @@ if not ({"NUMBA_THREADING_LAYER", "NUMBA_THREADING_LAYER_PRIORITY"} & set(_os.en
     _numba.config.THREADING_LAYER_PRIORITY = ["omp", "tbb", "workqueue"]
 # Between kernel calls (rebuilds, Python) OpenMP's idle threads would spin, taking cores from
 # whatever else runs: two 2-thread runs side by side on 2 cores took 2.7x as long a step as
-# two 1-thread runs. Passive idle threads sleep instead, and cost no measurable speed alone.
+# two 1-thread runs, 1.6-2x with passive idle threads, which sleep. Waking them adds ~10 us to
+# the start of a parallel region, once per kernel call: alone, no loss was measurable.
 _os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 from dem.clump import ClumpTemplate
