@@ -68,7 +68,7 @@ def main(argv=None) -> int:
     p.add_argument("--settle", type=float, default=1.0,
                    help="fixed settling time after the fill and after the lift, s (default 1)")
     p.add_argument("--threads", type=int, default=None,
-                   help="numba threads (default: the parameter file's, 1)")
+                   help="threads (default: the parameter file's, \"auto\": chosen as it runs)")
     p.add_argument("--save", metavar="STATE.npz", help="save the full case's final state")
     p.add_argument("--seed", type=int, default=0)
     args = p.parse_args(argv)
