@@ -138,7 +138,12 @@ class Simulation:
     dt_fraction : float
         Fraction of the Rayleigh time used when ``dt`` is None (EDEM advises 0.2-0.4).
     max_overlap : float
-        Relative overlap (overlap / radius) beyond which the run stops with :class:`DemError`.
+        Relative overlap (overlap / smaller radius) beyond which the run stops with
+        :class:`DemError`: far past any physical contact, an unstable step.
+    overlap_warning : float
+        Relative overlap beyond which a :class:`DemWarning` is given (once): past Hertz's
+        small-strain range. Brief impacts of soft seeds reach it with a stable step (the
+        10-sphere seeds of the paper's full case: 11.6 % in their first fall onto the plate).
     chunk : int
         Most steps per numba call (between Python checks).
     sort_every : int
@@ -149,7 +154,7 @@ class Simulation:
 
     def __init__(self, materials, interactions, model=None, gravity=(0.0, 0.0, -9.81),
                  dt=None, domain=None, seed=0, threads=None, skin=None, dt_fraction=0.2,
-                 max_overlap=0.1, chunk=2000, sort_every=1000):
+                 max_overlap=0.25, overlap_warning=0.1, chunk=2000, sort_every=1000):
         self.materials = list(materials)
         if not self.materials or not all(isinstance(m, Material) for m in self.materials):
             raise TypeError("materials must be a non-empty list of dem.Material")
@@ -171,6 +176,11 @@ class Simulation:
         self._chooser = None  # a ThreadChooser when threads is None, made at the first step
         self.dt_fraction = float(dt_fraction)
         self.max_overlap = float(max_overlap)
+        self.overlap_warning = float(overlap_warning)
+        if not 0.0 < self.overlap_warning <= self.max_overlap:
+            raise ValueError(f"need 0 < overlap_warning <= max_overlap, got {overlap_warning} "
+                             f"and {max_overlap}")
+        self._warned_overlap = False
         self.chunk = int(chunk)
         self.sort_every = int(sort_every)
         if self.sort_every < 0:
@@ -588,6 +598,13 @@ class Simulation:
                 f"{self.max_overlap:.0%}). Try a smaller time step (now {self.dt:.3g} s, "
                 f"Rayleigh {self.rayleigh_dt:.3g} s), stiffer materials (higher shear modulus), "
                 "slower walls or insertion without initial overlaps.")
+        if ov > self.overlap_warning and not self._warned_overlap:
+            self._warned_overlap = True
+            warnings.warn(f"an overlap of {ov:.1%} of a radius at t = {self._time:.6g} s, past "
+                          f"{self.overlap_warning:.0%}, where Hertz's small-strain contact holds "
+                          "well; brief impacts of soft particles reach this with a stable step, "
+                          "lasting ones mean too soft a material or too fast a wall",
+                          DemWarning, stacklevel=4)
         self._povl[:] = 0.0
         self.wovl[:] = 0.0
         self._check_step_travel()
@@ -792,7 +809,8 @@ class Simulation:
             "model": self.model.to_dict(), "gravity": self.gravity.tolist(), "dt": self.dt,
             "dt_user": self._dt_user, "domain": self.domain, "seed": self.seed,
             "threads": self.threads, "skin": self.skin, "dt_fraction": self.dt_fraction,
-            "max_overlap": self.max_overlap, "chunk": self.chunk,
+            "max_overlap": self.max_overlap, "overlap_warning": self.overlap_warning,
+            "chunk": self.chunk,
             "sort_every": self.sort_every, "sorted_at": self._sorted_at,
             "time": self._time, "step_count": self.step_count,
             "n_bodies": self.n_bodies, "n_spheres": self.n_spheres,
@@ -848,7 +866,9 @@ class Simulation:
         sim = cls(mats, inter, model=ContactModel(**meta["model"]), gravity=meta["gravity"],
                   dt=meta["dt"], domain=meta["domain"], seed=meta["seed"],
                   threads=threads, skin=meta["skin"], dt_fraction=meta["dt_fraction"],
-                  max_overlap=meta["max_overlap"], chunk=meta["chunk"],
+                  max_overlap=meta["max_overlap"],
+                  overlap_warning=min(meta.get("overlap_warning", 0.1), meta["max_overlap"]),
+                  chunk=meta["chunk"],
                   sort_every=meta.get("sort_every", 0))
         sim._sorted_at = meta.get("sorted_at", -1)
         sim._dt_user = meta["dt_user"]

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 import dem
+from dem.verification import hertz_impact
 
 SOFT = dem.Material("p", density=1000.0, shear_modulus=1e7, poisson=0.3)
 STEEL = dem.Material("w", density=7800.0, shear_modulus=8e10, poisson=0.3)
@@ -252,6 +253,24 @@ def test_unphysical_overlap_raises_with_hint():
     sim.add_spheres([[0, 0, 1.1e-3]], [1e-3], material="p", velocities=[[0, 0, -20.0]])
     with pytest.warns(dem.DemWarning), pytest.raises(dem.DemError, match="smaller time step"):
         sim.run(0.001)
+
+
+def test_a_deep_but_physical_impact_warns_and_follows_hertz():
+    # a soft sphere onto a stiff plane, fast enough for a Hertz peak overlap of 15 % of its
+    # radius: past the warning, short of the stop, and the peak still as Hertz predicts
+    r = 1e-3
+    es = dem.effective_youngs(SOFT, STEEL)
+    m = 4.0 / 3.0 * math.pi * r**3 * SOFT.density
+    v = 1.0 * (0.15 * r / hertz_impact(es, r, m, 1.0)["peak_overlap"]) ** 1.25
+    ana = hertz_impact(es, r, m, v)
+    assert ana["peak_overlap"] == pytest.approx(0.15 * r)
+    sim = _sim(e=1.0, mu=0.0, gravity=(0, 0, 0), dt=ana["contact_duration"] / 800)
+    sim.add_wall(dem.Plane((0, 0, 0), (0, 0, 1)), material="w")
+    sim.add_spheres([[0, 0, r + 1e-7]], [r], material="p", velocities=[[0, 0, -v]])
+    with pytest.warns(dem.DemWarning, match="overlap of 15.0% of a radius"):
+        sim.run(1.5 * ana["contact_duration"])
+    assert sim.max_overlap_seen == pytest.approx(0.15, rel=2e-3)
+    assert sim.body_velocities()[0, 2] == pytest.approx(v, rel=2e-3)  # elastic rebound
 
 
 def test_bad_input_messages():
