@@ -393,7 +393,7 @@ def _gather(b, h, gravity, lim2, bx, bv, bL, bw, bq, bm, binv, bsph, bF, bT, bro
 
 
 @njit(parallel=True, cache=True)
-def run_chunk(nsteps, t0, dt, gravity, skin, nblocks, sync,
+def run_chunk(nsteps, t0, dt, gravity, skin, trigger, nblocks, sync,
               bx, bv, bL, bw, bq, bm, binv, bsph, bF, bT, broll, bfirst,
               sx, soff, sr, smat, sbody, xbuild,
               pi, pj, pslot, phist, sout, pact, povl, sp_start,
@@ -409,17 +409,19 @@ def run_chunk(nsteps, t0, dt, gravity, skin, nblocks, sync,
     last build. ``sync`` is ``chunk_sync(nblocks)``, zeroed.
 
     The lists are stale when a wall has moved more than ``0.4 skin`` since the build, or a
-    sphere did so one step before (:func:`last_step_moved` tells whether the last step of a
-    call flagged one). So a list serves until a sphere has travelled at most ``0.4 skin``
-    plus two steps' motion: valid while a step moves no sphere more than ``0.05 skin``
-    (``0.02`` radii at the default skin; a stable step moves it a few thousandths).
+    sphere has moved more than ``trigger`` one step before (:func:`last_step_moved` tells
+    whether the last step of a call flagged one). So a list serves until a sphere has
+    travelled at most ``trigger`` plus two steps' motion, and stays exact while that is at
+    most ``skin / 2``: the caller sets ``trigger`` from the fastest sphere (see
+    ``Simulation._rebuild_trigger``).
     """
     nb = bx.shape[0]
     npair = pi.shape[0]
     nq = wn_sphere.shape[0]
     nw = wtype.shape[0]
     h = 0.5 * dt
-    lim2 = (0.4 * skin) ** 2
+    lim2 = trigger * trigger
+    wall_lim2 = (0.4 * skin) ** 2
     for k in prange(nblocks):
         if not handshake(sync, nblocks):
             continue
@@ -475,7 +477,7 @@ def run_chunk(nsteps, t0, dt, gravity, skin, nblocks, sync,
                 d0 = o0 - wbuild[w, 0]
                 d1 = o1 - wbuild[w, 1]
                 d2 = o2 - wbuild[w, 2]
-                if d0 * d0 + d1 * d1 + d2 * d2 > lim2:
+                if d0 * d0 + d1 * d1 + d2 * d2 > wall_lim2:
                     stale = True
             if stale:
                 done, status = step + 1, STATUS_REBUILD
@@ -495,7 +497,7 @@ def chunk_sync(nblocks):
 
 
 def last_step_moved(sync, steps_done, nblocks):
-    """Did a sphere pass ``0.4 skin`` in the last step of a :func:`run_chunk` call (whose
+    """Did a sphere pass the trigger in the last step of a :func:`run_chunk` call (whose
     flags that call did not read)?"""
     if steps_done == 0:
         return False

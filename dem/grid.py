@@ -1,7 +1,7 @@
 """Neighbour search: cell grid -> Verlet pair list with a skin, and contact-history transfer.
 
 The list holds every sphere pair ``i < j`` of different bodies closer than ``r_i + r_j + skin``;
-it stays valid until some sphere has moved ``0.4 skin`` (checked by the engine every step), so it
+it stays valid until some sphere has moved ``skin / 2`` (the engine rebuilds it earlier), so it
 is rebuilt only every few tens of steps, in O(N) by a counting sort of the spheres into cells at
 least ``2 r_max + skin`` wide, searched in parallel blocks of spheres. Pairs are keyed by
 ``i * 2**32 + j`` and sorted, so the contact history (tangential spring, rolling spring) of the

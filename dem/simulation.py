@@ -559,13 +559,14 @@ class Simulation:
     def _advance(self, nsteps):
         if self.sort_every > 0:  # stop at the next sorting step
             nsteps = min(nsteps, self.sort_every - self.step_count % self.sort_every)
+        trigger = self._rebuild_trigger()
         while True:
             blocks = self._thread_count()
             sync = chunk_sync(blocks)  # zeroed barrier counters, result and travel flags
             started = time.perf_counter()
             with _numba_threads(blocks):
                 done, status = run_chunk(
-                    nsteps, self._time, self.dt, self.gravity, self.skin, blocks, sync,
+                    nsteps, self._time, self.dt, self.gravity, self.skin, trigger, blocks, sync,
                     self.bx, self.bv, self.bL, self.bw, self.bq, self.bm, self.binv, self.bsph,
                     self.bF, self.bT, self.broll, self.bfirst,
                     self.sx, self.soff, self.sr, self.smat, self.sbody, self._xbuild,
@@ -607,26 +608,38 @@ class Simulation:
                           DemWarning, stacklevel=4)
         self._povl[:] = 0.0
         self.wovl[:] = 0.0
-        self._check_step_travel()
         if status == STATUS_REBUILD or last_step_moved(sync, done, blocks):
             self._dirty = True
         return done
 
-    def _check_step_travel(self):
-        """Warn (once) when a sphere moves more than 0.05 skin a step: the neighbour list acts
-        on a sphere's travel one step late, and beyond that it may miss a contact."""
-        if self._warned_fast or self.n_spheres == 0:
-            return
+    def _rebuild_trigger(self):
+        """The travel of a sphere since the last build that makes the next call rebuild.
+
+        The engine acts on a sphere's travel one step late, so a list serves up to the trigger
+        plus two steps' travel, and is exact while that stays within half the skin. The
+        trigger is 0.4 skin while no sphere moves more than 0.04 skin a step (all stable
+        granular steps), else lowered to ``0.5 skin - 2.5 s`` for the fastest step ``s`` now
+        (a margin for speeding up within the call), down to 0.1 skin. Beyond, a warning
+        (once): the list may miss contacts."""
+        if self.n_spheres == 0:
+            return 0.4 * self.skin
         b = self.sbody
         speed = (np.sqrt(np.einsum("ij,ij->i", self.bv, self.bv))[b]
                  + np.sqrt(np.einsum("ij,ij->i", self.bw, self.bw))[b]
                  * np.sqrt(np.einsum("ij,ij->i", self.soff, self.soff)))
         fastest = float(speed.max()) * self.dt
-        if fastest > 0.05 * self.skin:
-            self._warned_fast = True
-            warnings.warn(f"a sphere moves {fastest:.3g} m a step, more than 0.05 skin "
-                          f"({0.05 * self.skin:.3g} m): the neighbour list may miss contacts; "
-                          "use a smaller dt or a larger skin", DemWarning, stacklevel=4)
+        if fastest <= 0.04 * self.skin:
+            return 0.4 * self.skin
+        trigger = 0.5 * self.skin - 2.5 * fastest
+        if trigger < 0.1 * self.skin:
+            trigger = 0.1 * self.skin
+            if not self._warned_fast:
+                self._warned_fast = True
+                warnings.warn(f"a sphere moves {fastest:.3g} m a step, more than 0.16 skin "
+                              f"({0.16 * self.skin:.3g} m): the neighbour list may miss "
+                              "contacts; use a smaller dt or a larger skin", DemWarning,
+                              stacklevel=4)
+        return trigger
 
     def _prepare(self):
         if self._t0 == 0.0 and self.step_count == 0:

@@ -79,10 +79,10 @@ def _two_spheres(threads, speed=0.0, dt=1e-6):
 def test_simulation_goes_on_on_one_block_when_threads_cannot_meet(monkeypatch):
     real = dem_simulation.run_chunk
 
-    def lonely(nsteps, t0, dt, gravity, skin, nblocks, sync, *rest):
+    def lonely(nsteps, t0, dt, gravity, skin, trigger, nblocks, sync, *rest):
         if nblocks > 1:
             return 0, STATUS_ALONE
-        return real(nsteps, t0, dt, gravity, skin, nblocks, sync, *rest)
+        return real(nsteps, t0, dt, gravity, skin, trigger, nblocks, sync, *rest)
 
     ref = _two_spheres(threads=1, speed=0.5)
     ref.step(3000)
@@ -96,15 +96,18 @@ def test_simulation_goes_on_on_one_block_when_threads_cannot_meet(monkeypatch):
     assert np.array_equal(sim.body_positions(), ref.body_positions())
 
 
+@pytest.mark.parametrize("per_step", [0.0375, 0.0625, 0.15])  # skins a sphere moves a step
 @pytest.mark.parametrize("call_steps", [7, 1000])
-def test_lists_are_rebuilt_within_two_steps_of_travel_past_the_trigger(monkeypatch, call_steps):
+def test_lists_are_rebuilt_within_two_steps_of_travel_past_the_trigger(monkeypatch, call_steps,
+                                                                       per_step):
     """Each block publishes its spheres' travel in the gather and the blocks read it one step
-    later, so a list is rebuilt once a sphere has moved more than 0.4 skin, and at most two
+    later, so a list is rebuilt once a sphere has moved more than the trigger, and at most two
     steps' travel beyond: also when the step that crosses it ends a call (``call_steps`` 7
-    splits the run into many calls)."""
-    speed, dt = 15.0, 1e-6  # 0.0375 skin a step: near the 0.05 skin the engine allows
-    sim = _two_spheres(threads=2, speed=speed, dt=dt)
-    step = speed * dt
+    splits the run into many calls). The trigger (0.4 skin while a step moves 0.04 skin or
+    less, else lower) keeps that within half the skin, where the list is exact."""
+    dt = 1e-6
+    sim = _two_spheres(threads=2, speed=per_step * 0.4e-3 / dt, dt=dt)  # skin 0.4 mm
+    trigger = 0.4 if per_step <= 0.04 else 0.5 - 2.5 * per_step
     travels = []
     rebuild = sim._rebuild
 
@@ -117,17 +120,19 @@ def test_lists_are_rebuilt_within_two_steps_of_travel_past_the_trigger(monkeypat
     sim.sort_every = 0
     with warnings.catch_warnings():
         warnings.simplefilter("error", dem.DemWarning)  # within the bound: no warning
-        for _ in range(700 // call_steps + 1):
-            sim.step(call_steps)
-    assert step / sim.skin == pytest.approx(0.0375)
+        for _ in range(max(1, 300 // call_steps)):  # 300 steps: the spheres do not meet
+            sim.step(min(call_steps, 300))
+    assert sim.skin == pytest.approx(0.4e-3)
     assert len(travels) >= 5
-    for travel in travels:
-        assert 0.4 * sim.skin < travel <= 0.4 * sim.skin + 2 * step * (1 + 1e-9)
+    step = per_step * sim.skin
+    for travel in travels:  # the spheres slow down a little on the floor: 1e-3 of margin
+        assert trigger * sim.skin < travel <= (trigger * sim.skin + 2 * step) * (1 + 1e-3)
+        assert travel <= 0.5 * sim.skin
 
 
 def test_a_step_beyond_the_travel_bound_is_warned_of():
-    sim = _two_spheres(threads=1, speed=25.0)  # 0.0625 skin a step
-    with pytest.warns(dem.DemWarning, match="more than 0.05 skin"):
+    sim = _two_spheres(threads=1, speed=0.2 * 0.4e-3 / 1e-6)  # 0.2 skin a step
+    with pytest.warns(dem.DemWarning, match="more than 0.16 skin"):
         sim.step(10)
     with warnings.catch_warnings():
         warnings.simplefilter("error", dem.DemWarning)  # once per simulation
