@@ -41,9 +41,6 @@ def test_every_scene_is_measured_or_refused_for_a_reason(results):
             assert m.left_deg is None and m.right_deg is None
 
 
-@pytest.mark.xfail(strict=True, reason="issue 19 bound not met yet: 52 of 60 scenes (87 %) "
-                   "measured; the others are refused, cameras 12-20 deg above the table "
-                   "where the heap's outline against a table of its colour is ragged")
 def test_at_least_95_percent_of_scenes_are_measured(results):
     assert np.mean([m.ok for _, m in results]) >= 0.95
 
@@ -60,11 +57,57 @@ def test_flank_errors_mean_within_acceptance(results):
     assert err.max() <= 1.5, f"worst {err.max():.3f} deg"
 
 
-@pytest.mark.xfail(strict=True, reason="issue 19 bound not met yet: worst flank error "
-                   "1.10 deg on the 52 measured scenes (seed 149)")
 def test_flank_errors_worst_within_acceptance(results):
     err = _errors(results)
     assert err.max() <= 1.0, f"worst {err.max():.3f} deg"
+
+
+def test_refusals_say_the_heap_could_not_be_told_from_the_table(results):
+    # The scenes refused are those where the heap's outline cannot be told from the
+    # table and wall: each reason says so (a ragged outline, a weak step from the bands,
+    # no straight flank), not that something else went wrong.
+    reasons = ("too close to them in colour and texture", "the contour is not a slope",
+               "ends high, with no flank")
+    for t, m in results:
+        if not m.ok:
+            assert any(r in m.error for r in reasons), (t["seed"], m.error)
+
+
+def test_a_heap_of_the_tables_colour_and_hue_is_refused_for_that_reason():
+    # Soy on pine at the table's gray level: the same hue, the same brightness; only
+    # the grains' texture differs, too little to trace the outline from 15 deg above.
+    p = random_scene(118, "bench")
+    t_gray = float(np.dot((120, 180, 215), [0.114, 0.587, 0.299]))
+    s_gray = float(np.dot((130, 195, 215), [0.114, 0.587, 0.299]))
+    p.update(table="pine", seeds="soy", seed_gain=t_gray / s_gray, elevation_deg=15.0,
+             shadow=False)
+    sc = scene_photo(**p)
+    m = measure(sc.image[:, :, ::-1])
+    assert not m.ok
+    assert "too close to them in colour and texture" in m.error, m.error
+    # Lifting the gates shows why: the reading would be off.
+    lifted = measure(sc.image[:, :, ::-1], limits={"max_scene_rel_rms": 1.0,
+                                                   "max_scene_weak_edge": 1.0})
+    if lifted.ok:
+        err = max(abs(lifted.left_deg - sc.truth["left_deg"]),
+                  abs(lifted.right_deg - sc.truth["right_deg"]))
+        assert err > 1.0
+
+
+def test_the_fitting_window_follows_how_the_toe_was_found(results):
+    from reposekit.imaging.pipeline import FIT_RANGE, validate_options
+
+    assert validate_options()["fit_range"] is None            # "auto"
+    assert validate_options(fit_range="0.2,0.8")["fit_range"] == (0.2, 0.8)
+    ok = [m for _, m in results if m.ok and m.base["method"] == "toes on level edges"]
+    assert all(f.fit_range == FIT_RANGE["straight flank"] for m in ok
+               for f in m.flanks.values())
+    # A window asked for is the one fitted, in a scene too ...
+    sc = scene_photo(**random_scene(100, "bench"))
+    m = measure(sc.image[:, :, ::-1], fit_range=(0.2, 0.8))
+    assert m.ok and all(f.fit_range == (0.2, 0.8) for f in m.flanks.values())
+    # ... and a heap read above a base line keeps the toe's fifth out.
+    assert FIT_RANGE["base line"] == (0.2, 0.8)
 
 
 def test_no_angle_two_degrees_off_with_ok_true(results):

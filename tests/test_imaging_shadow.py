@@ -57,22 +57,21 @@ def test_flank_errors_mean_within_acceptance(results):
     assert err.mean() <= 0.3, f"mean {err.mean():.3f} deg"
 
 
-def test_flank_errors_worst_and_antisymmetric_part_stay_bounded(results):
-    # What holds today (see the two xfails below for the issue's bounds).
-    e = _errors(results)
-    assert np.abs(e).max() <= 1.5
-    assert (np.abs(e[:, 0] - e[:, 1]) / 2).max() <= 0.7
-
-
-@pytest.mark.xfail(strict=True, reason="issue 16 bound not met yet: worst flank error "
-                   "1.11 deg on the 58 measured shadow photos (seed 35)")
 def test_flank_errors_worst_within_acceptance(results):
     err = np.abs(_errors(results))
     assert err.max() <= 1.0, f"worst {err.max():.3f} deg"
 
 
-@pytest.mark.xfail(strict=True, reason="issue 16 bound not met yet: worst antisymmetric "
-                   "error 0.64 deg on the 58 measured shadow photos (seed 23)")
+def test_antisymmetric_part_stays_bounded(results):
+    # What holds today (see the xfail below for the issue's bound).
+    e = _errors(results)
+    assert (np.abs(e[:, 0] - e[:, 1]) / 2).max() <= 0.55
+
+
+@pytest.mark.xfail(strict=True, reason="issue 16 bound not met: worst antisymmetric error "
+                   "0.48 deg (seed 29). The base no longer tilts (roll within 0.2 deg of the "
+                   "table's); what is left is each flank's own error, and the heaps' exact "
+                   "outlines fitted over the same window give 0.27 already")
 def test_shadow_does_not_tilt_the_flanks_apart(results):
     # A tilted base shows as opposite errors on the two flanks (left - right) / 2.
     e = _errors(results)
@@ -118,6 +117,19 @@ def test_the_set_reproduces_the_issue_with_the_threshold_alone(results):
         e_new = max(abs(m.left_deg - t["left_deg"]), abs(m.right_deg - t["right_deg"]))
         worse += e_old > e_new + 0.5
     assert worse >= 10
+
+
+def test_an_outline_broken_on_one_side_is_refused_not_read_as_a_slope_at_a_wall(results):
+    # Seed 27: along its lower left flank the heap is of the table's colour and darker
+    # (read as its shadow), so that side ends high; a heap standing on a table has two
+    # flanks, so it is refused (one slope against a wall is asked for by name).
+    t, m = results[list(SEEDS).index(27)]
+    assert not m.ok and "ends high, with no flank" in m.error
+    assert "ask for its flank by name" in m.error
+    sc = scene_photo(**random_scene(27, "shadow"))
+    one = measure(sc.image[:, :, ::-1], flanks="right")
+    assert one.ok and one.mode == "right"
+    assert abs(one.right_deg - t["right_deg"]) < 1.0
 
 
 def test_a_table_of_the_walls_colour_seen_from_just_above_is_read_on_its_one_edge(results):

@@ -14,7 +14,7 @@ from reposekit.imaging import Measurement, measure
 from reposekit.imaging.baseline import detect_base
 from reposekit.imaging.binarize import binarize, parse_threshold
 from reposekit.imaging.contour import clean_mask, fill_holes, select_heap, upper_profile
-from reposekit.imaging.fit import autocorr_time, ransac_line, robust_line
+from reposekit.imaging.fit import autocorr_time, line_clear_of_excursions, ransac_line, robust_line
 from reposekit.imaging.flanks import find_flanks
 from reposekit.imaging.load import ImageError, header_size, load_image
 from reposekit.imaging.perspective import order_quad, rectify
@@ -72,6 +72,42 @@ def test_line_through_a_point():
     u = np.linspace(0, 100, 50)
     f = robust_line(u, 3 + 0.4 * u, through=(0.0, 3.0))
     assert f.slope == pytest.approx(0.4) and f.intercept == pytest.approx(3.0)
+
+
+@pytest.mark.parametrize("start, stop, off", [(230, 290, 7.0), (40, 100, 7.0),
+                                              (240, 300, -7.0)])
+def test_a_stretch_traced_on_something_else_is_left_out_of_the_line(start, stop, off):
+    # Flanks of 3 px grains (correlated roughness of 1-1.6 px rms) whose outline followed
+    # something else (a cast shadow's rim, a band edge) for 60 columns, 7 px off the
+    # line: each point there is too close to be a biweight outlier, together they tilt
+    # the line, most where the stretch is near an end.
+    u = np.arange(300.0)
+    true_deg = np.degrees(np.arctan(0.7))
+    plain, clear, left_out = [], [], []
+    for seed in range(12):
+        rng = np.random.default_rng(seed)
+        rough = np.convolve(rng.normal(0, 1, u.size + 8), np.ones(9) / 2.0, "valid")
+        v = 0.7 * u + rough + np.where((u >= start) & (u < stop), off, 0.0)
+        plain.append(abs(robust_line(u, v).angle_deg - true_deg))
+        fit = line_clear_of_excursions(u, v, 1.5 * 3.0, 6)
+        clear.append(abs(fit.angle_deg - true_deg))
+        left_out.append(np.mean(~fit.inlier[start:stop]))
+        assert fit.n == u.size
+        # Without the stretch nothing is left out: the biweight's own line.
+        assert line_clear_of_excursions(u, 0.7 * u + rough, 4.5, 6).slope == pytest.approx(
+            robust_line(u, 0.7 * u + rough).slope)
+    assert np.mean(plain) > 0.4
+    assert np.mean(clear) < 0.5 * np.mean(plain) and np.mean(clear) < 0.2
+    assert np.median(left_out) > 0.9
+
+
+def test_a_curved_flank_is_not_cut_down_to_a_line():
+    # A parabola departs from its chord everywhere: more than 40 % would go, so the
+    # first fit stands (the curvature check, not this, reports it).
+    u = np.arange(300.0)
+    v = 0.7 * u + 0.0006 * (u - 150.0) ** 2
+    fit = line_clear_of_excursions(u, v, depart=2.0, run=8)
+    assert fit.slope == pytest.approx(robust_line(u, v).slope)
 
 
 def test_ransac_finds_the_majority_line():

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["LineFit", "robust_line", "ransac_line", "autocorr_time"]
+__all__ = ["LineFit", "robust_line", "line_clear_of_excursions", "ransac_line", "autocorr_time"]
 
 _MAD_TO_SIGMA = 1.4826
 
@@ -175,6 +175,65 @@ def robust_line(u, v, *, loss: str = "tukey", c: float | None = None,
     return LineFit(slope=float(b), intercept=float(a), angle_deg=float(np.degrees(np.arctan(b))),
                    se_deg=se_deg, rms_px=rms, r2=float(r2), n=int(n), n_eff=float(n_eff),
                    inlier=keep, u_range=(float(uk.min()), float(uk.max())))
+
+
+def line_clear_of_excursions(u, v, depart: float, run: int, *, max_left_out: float = 0.4,
+                             passes: int = 4) -> LineFit:
+    """:func:`robust_line` refitted without the stretches that leave the line.
+
+    A grain standing proud is one point or a few, which the biweight gives no weight.
+    A stretch of outline traced on something else (the rim of a cast shadow, a band
+    edge of the table, a patch where the heap is of the table's colour) is many
+    neighbouring points a little off the line, each too close to it to be an
+    outlier, so together they tilt it. From the line most points lie near (RANSAC),
+    then from each refit, the perpendicular residuals are averaged
+    over ``run`` neighbouring points; where that average departs from the line by more
+    than ``depart`` the stretch (widened by ``run`` on each side) is left out and the
+    line refitted, up to ``passes`` times. When more than ``max_left_out`` of the points
+    would go, the flank is not a line with excursions and the first fit stands.
+
+    Parameters
+    ----------
+    u, v : array_like
+        Points ordered along the flank.
+    depart : float
+        Departure of a stretch's mean from the line (units of ``v``) that leaves it out.
+    run : int
+        Points averaged (about two grains of outline).
+
+    Returns
+    -------
+    LineFit
+        ``n`` counts all points given; ``inlier`` is False on the stretches left out
+        as well as on the biweight's outliers.
+    """
+    from scipy.ndimage import binary_dilation, uniform_filter1d
+
+    u = np.asarray(u, dtype=float)
+    v = np.asarray(v, dtype=float)
+    fit = robust_line(u, v)
+    # Stretches are judged first against the line most points lie within half of
+    # ``depart`` of: a least-squares or Huber start turns towards a long stretch near
+    # an end, which then no longer looks off.
+    a, b, _ = ransac_line(u, v, 0.5 * depart)
+    run = max(3, int(run))
+    out = np.zeros(u.size, bool)
+    for _ in range(passes):
+        r = (v - (a + b * u)) / np.hypot(1.0, b)
+        off = np.abs(uniform_filter1d(r, run, mode="nearest")) > depart
+        off = out | (binary_dilation(off, iterations=run) if off.any() else off)
+        if off.mean() > max_left_out or (~off).sum() < 10 or np.array_equal(off, out):
+            break
+        # (what left the line stays out: refitted without it the line turns away from
+        # the stretch, and the rest of the stretch shows)
+        out = off
+        fit = robust_line(u[~out], v[~out])
+        a, b = fit.intercept, fit.slope
+    if out.any():
+        inlier = np.zeros(u.size, bool)
+        inlier[~out] = fit.inlier
+        fit.inlier, fit.n = inlier, int(u.size)
+    return fit
 
 
 def ransac_line(u, v, threshold: float, *, n_iter: int = 200, seed: int = 0,

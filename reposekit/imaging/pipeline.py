@@ -17,7 +17,7 @@ from .annotations import drawn_over_slope
 from .baseline import BaseError, BaseLine, detect_base
 from .binarize import binarize, parse_threshold
 from .contour import clean_mask, select_heap, upper_profile
-from .fit import robust_line
+from .fit import line_clear_of_excursions, robust_line
 from .flanks import Flank, FlankError, departure_toe, find_flanks
 from .load import ImageError, load_image, to_gray
 from .measurement import FlankResult, Measurement, Segment
@@ -25,10 +25,20 @@ from .perspective import parse_points, rectify
 from .quality import DEFAULT_LIMITS, MeasureError, check_flank, check_image, check_region
 from .scene import STRIP, level_edges, level_roll, refine_profile, segment_scene
 
-__all__ = ["measure", "measure_image", "validate_options", "DEFAULTS"]
+__all__ = ["measure", "measure_image", "validate_options", "DEFAULTS", "FIT_RANGE"]
+
+#: The flank heights fitted by default (``fit_range="auto"``), by how the toe was found.
+#: Where the toe is where the contour meets the base line, the lowest fifth is left out
+#: (grains roll out onto the table there). Where it is where the outline leaves its
+#: straight line (a bench scene, :func:`reposekit.imaging.flanks.departure_toe`), the
+#: straight part reaches down to it: the fit then takes more of it, which halves the
+#: error the grains along the outline leave in the slope (a 60 % window over grains of
+#: 0.5-0.9 % of the width leaves 0.17-0.19 deg mean, 0.7-0.9 deg worst; 78 %: 0.10-0.13,
+#: 0.5), stopping short of the rounded apex.
+FIT_RANGE = {"base line": (0.2, 0.8), "straight flank": (0.12, 0.9)}
 
 DEFAULTS = {
-    "threshold": "otsu", "polarity": "auto", "fit_range": (0.2, 0.8), "window": "fixed",
+    "threshold": "otsu", "polarity": "auto", "fit_range": "auto", "window": "fixed",
     "flanks": "auto", "roi": None, "scale": None, "perspective": None, "base": "auto",
     "work_size": 1200, "limits": None,
 }
@@ -57,13 +67,16 @@ def validate_options(**options) -> dict:
     parse_threshold(o["threshold"])
     if o["polarity"] not in ("auto", "dark", "light"):
         raise ValueError(f"polarity must be auto, dark or light, not {o['polarity']!r}")
-    lo, hi = _parse_pair(o["fit_range"], "fit_range")
-    if lo > 1.0 or hi > 1.0:  # given in percent
-        lo, hi = lo / 100.0, hi / 100.0
-    if not 0.0 <= lo < hi <= 1.0 or hi - lo < 0.1:
-        raise ValueError(f"fit_range must be two fractions 0 <= lo < hi <= 1 at least 0.1 "
-                         f"apart (e.g. 0.2,0.8), got {lo:g},{hi:g}")
-    o["fit_range"] = (float(lo), float(hi))
+    if isinstance(o["fit_range"], str) and o["fit_range"].strip() == "auto":
+        o["fit_range"] = None  # by reading: see FIT_RANGE
+    else:
+        lo, hi = _parse_pair(o["fit_range"], "fit_range")
+        if lo > 1.0 or hi > 1.0:  # given in percent
+            lo, hi = lo / 100.0, hi / 100.0
+        if not 0.0 <= lo < hi <= 1.0 or hi - lo < 0.1:
+            raise ValueError(f"fit_range must be 'auto' or two fractions 0 <= lo < hi <= 1 "
+                             f"at least 0.1 apart (e.g. 0.2,0.8), got {lo:g},{hi:g}")
+        o["fit_range"] = (float(lo), float(hi))
     if o["window"] not in ("fixed", "search"):
         raise ValueError(f"window must be 'fixed' or 'search', not {o['window']!r}")
     if o["flanks"] not in ("auto", "both", "left", "right"):
@@ -102,8 +115,12 @@ def measure(source, **options) -> Measurement:
         Binarisation (see :func:`reposekit.imaging.binarize.binarize`).
     polarity : {"auto", "dark", "light"}, default "auto"
         Heap darker or lighter than the background.
-    fit_range : (float, float), default (0.2, 0.8)
+    fit_range : (float, float) or "auto", default "auto"
         Heights of each flank fitted, as fractions from its toe to the apex.
+        ``"auto"`` takes :data:`FIT_RANGE` of the reading: (0.2, 0.8) where the toe
+        is where the contour meets the base line (grains roll out there), (0.12, 0.9)
+        where it is where the outline leaves its straight line (a heap read standing
+        on the level edges of a bench scene).
     window : {"fixed", "search"}, default "fixed"
         ``"search"`` picks, per flank, the window (at least 40 % of the height) of
         best straight-line fit instead of ``fit_range``.
@@ -207,6 +224,11 @@ class _Reading:
     roll_source: str
     warnings: list = field(default_factory=list)
     scene: dict = field(default_factory=dict)
+    fit_range: tuple[float, float] = FIT_RANGE["base line"]
+    #: Seed size (working pixels) where the reading knows it, and each profile point's
+    #: step up from the background (scene evidence units: the background's noise is 1).
+    grain_px: float | None = None
+    step: np.ndarray | None = field(default=None, repr=False)
 
 
 def _measure_into(m: Measurement, img: np.ndarray, decode_factor: float, o: dict):
@@ -377,7 +399,8 @@ def _read_binary(m, work, o, limits, px, roll_ref, scene_error, edges) -> _Readi
     if suspect:
         _check_toes_on_base(split, base, limits)
     source = "heap base" if base.method in ("bottom", "ground") else "image rows"
-    return _Reading(base, x, y, split, border_left, border_right, source, warnings)
+    return _Reading(base, x, y, split, border_left, border_right, source, warnings,
+                    fit_range=o["fit_range"] or FIT_RANGE["base line"])
 
 
 def _check_same_support(binary: _Reading, scene: _Reading) -> None:
@@ -442,7 +465,7 @@ def _read_scene(color, edges, roll_ref, o, limits, px) -> _Reading:
     # A provisional base along the level edges through the ends of the upper contour
     # (where the heap's outline meets the table at its sides).
     x, y = upper_profile(region.mask)
-    y = refine_profile(x, y, classes.evidence, classes.grain_px)
+    y, step = refine_profile(x, y, classes.evidence, classes.grain_px, return_step=True)
     probe = BaseLine(0.0, 0.0, roll_ref, "level edges")
     pu, pv = probe.to_base(x, y)
     n_end = max(2, int(0.05 * x.size))
@@ -455,9 +478,18 @@ def _read_scene(color, edges, roll_ref, o, limits, px) -> _Reading:
     border_right = bool(x.max() >= color.shape[1] - 1)
     split = find_flanks(u, v, flanks=o["flanks"], border_left=border_left,
                         border_right=border_right)
+    if o["flanks"] == "auto" and split.mode != "both":
+        # A heap standing free on the table has two flanks; a side ending high is an
+        # outline broken where the heap was not told from the table (a box's wall
+        # stands out from the bands too: ask for its one flank by name).
+        wall = "left" if split.mode == "right" else "right"
+        raise FlankError(f"the {wall} side of the heap standing on the table ends high, "
+                         "with no flank: its outline was not told from the table there "
+                         "(for one slope against a wall, ask for its flank by name)")
     # The toes: where each flank leaves its straight line (seen from above the table the
     # footprint's outline continues below them). Two passes: from the upper flank, then
     # from the fitting window between that toe and the apex.
+    fit_range = o["fit_range"] or FIT_RANGE["straight flank"]
     toes = {}
     for side in ("left", "right"):
         fl = getattr(split, side)
@@ -470,7 +502,7 @@ def _read_scene(color, edges, roll_ref, o, limits, px) -> _Reading:
                 break
             fit = robust_line(fl.u[sel], fl.v[sel])
             fl = departure_toe(fl, fit.slope, smooth=max(5, int(round(3 * classes.grain_px))))
-            lo, hi = o["fit_range"]
+            lo, hi = fit_range
         toes[side] = fl
     if not toes:
         raise FlankError("no flank found on the heap standing on the table")
@@ -486,7 +518,7 @@ def _read_scene(color, edges, roll_ref, o, limits, px) -> _Reading:
     split = replace(split, left=shifted.get("left"), right=shifted.get("right"),
                     apex_v=split.apex_v - v_support)
     keep = v - v_support > -2.0
-    x, y = x[keep], y[keep]
+    x, y, step = x[keep], y[keep], step[keep]
     if len(toes) == 2:
         lt, rt = toes["left"], toes["right"]
         tilt = float(np.degrees(np.arctan2(rt.bed_v - lt.bed_v, rt.toe_u - lt.toe_u)))
@@ -506,7 +538,7 @@ def _read_scene(color, edges, roll_ref, o, limits, px) -> _Reading:
                         "heap's toe")
         scene["shadow_side"] = side
     return _Reading(base, x, y, split, border_left, border_right, "level edges", warnings,
-                    scene)
+                    scene, fit_range, classes.grain_px, step)
 
 
 def _finish(m: Measurement, r: _Reading, o, limits, px, x_off, y_off) -> None:
@@ -535,7 +567,8 @@ def _finish(m: Measurement, r: _Reading, o, limits, px, x_off, y_off) -> None:
         fl = getattr(split, side)
         if fl is None:
             continue
-        res, reason, warns = _fit_flank(fl, o, limits, height, px, to_img)
+        res, reason, warns = _fit_flank(fl, r.fit_range, o, limits, height, px, to_img,
+                                        r.grain_px)
         m.warnings += warns
         if reason:
             failures.append(reason)
@@ -543,16 +576,7 @@ def _finish(m: Measurement, r: _Reading, o, limits, px, x_off, y_off) -> None:
         m.flanks[side] = res
         m.segments += res.segments
     if r.roll_source == "level edges":
-        # Read against bands of similar colour, a ragged outline means the heap was not
-        # traced cleanly (not that the heap is rough): refuse rather than report it.
-        for side, res in m.flanks.items():
-            rel = res.rms_px / (height * px)
-            if rel > limits["max_scene_rel_rms"]:
-                failures.append(
-                    f"the {side} flank's outline could not be traced cleanly against the table "
-                    f"and wall (fit rms {rel:.1%} of the heap height, limit "
-                    f"{limits['max_scene_rel_rms']:.1%}): the heap is too close to them in "
-                    "colour and texture")
+        failures += _untraced_flanks(m.flanks, split, r, limits, height, px)
     if failures:
         raise MeasureError("; ".join(failures))
 
@@ -630,10 +654,10 @@ def _scene_result(m: Measurement, r: _Reading, px, x_off, y_off) -> None:
                                               "heap", "cast shadow"))}}
 
 
-def _window(fl: Flank, o: dict, limits: dict) -> tuple[float, float]:
+def _window(fl: Flank, fit_range, o: dict, limits: dict) -> tuple[float, float]:
     if o["window"] == "fixed":
-        return o["fit_range"]
-    best, best_score = o["fit_range"], np.inf
+        return fit_range
+    best, best_score = fit_range, np.inf
     for lo in np.arange(0.05, 0.45, 0.05):
         for hi in np.arange(lo + 0.4, 0.951, 0.05):
             sel = fl.window(lo, hi)
@@ -647,14 +671,51 @@ def _window(fl: Flank, o: dict, limits: dict) -> tuple[float, float]:
     return best
 
 
-def _fit_flank(fl: Flank, o, limits, height, px, to_img):
+def _untraced_flanks(flanks: dict, split, r: _Reading, limits, height, px) -> list[str]:
+    """Why flanks read against bands of similar colour were not traced cleanly (if so).
+
+    There a ragged outline, or one that barely stands out from the table and wall,
+    means the heap was not told from them (not that the heap is rough): refuse rather
+    than report it.
+    """
+    reasons = []
+    for side, res in flanks.items():
+        rel = res.rms_px / (height * px)
+        if rel > limits["max_scene_rel_rms"]:
+            reasons.append(
+                f"the {side} flank's outline could not be traced cleanly against the table "
+                f"and wall (fit rms {rel:.1%} of the heap height, limit "
+                f"{limits['max_scene_rel_rms']:.1%}): the heap is too close to them in "
+                "colour and texture")
+            continue
+        if r.step is None:
+            continue
+        fl = getattr(split, side)
+        sel = fl.window(*res.fit_range)
+        xi, _ = r.base.to_image(fl.u[sel], fl.v[sel])
+        weak = float(np.mean(np.interp(xi, r.x, r.step) < limits["min_scene_edge_step"]))
+        if weak > limits["max_scene_weak_edge"]:
+            reasons.append(
+                f"the {side} flank's outline stands out from the table and wall by less than "
+                f"{limits['min_scene_edge_step']:g} times their noise along {weak:.0%} of its "
+                f"fitted length (limit {limits['max_scene_weak_edge']:.0%}): the heap is too "
+                "close to them in colour and texture to trace")
+    return reasons
+
+
+def _fit_flank(fl: Flank, fit_range, o, limits, height, px, to_img, grain_px=None):
     warnings = []
-    lo, hi = _window(fl, o, limits)
+    lo, hi = _window(fl, fit_range, o, limits)
     sel = fl.window(lo, hi)
     if sel.sum() < 3:
         return None, (f"the {fl.side} flank has only {int(sel.sum())} contour points between "
                       f"{lo:.0%} and {hi:.0%} of its height"), warnings
-    fit = robust_line(fl.u[sel], fl.v[sel])
+    if grain_px:
+        # A stretch traced on something else (a shadow's rim, a band edge) is left out.
+        fit = line_clear_of_excursions(fl.u[sel], fl.v[sel], 1.5 * grain_px,
+                                       int(round(2 * grain_px)))
+    else:
+        fit = robust_line(fl.u[sel], fl.v[sel])
     reason, w = check_flank(fl.side, fit, fl.span, limits)
     warnings += w
     if reason:

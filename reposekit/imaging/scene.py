@@ -378,8 +378,8 @@ def _front_edge(differs: np.ndarray, edges: list[LevelEdge], g: float, x0: int, 
     return len(edges) - 1
 
 
-def refine_profile(x: np.ndarray, y: np.ndarray, evidence: np.ndarray, grain_px: float
-                   ) -> np.ndarray:
+def refine_profile(x: np.ndarray, y: np.ndarray, evidence: np.ndarray, grain_px: float,
+                   *, return_step: bool = False):
     """Rows of the upper contour where the scene stops matching the background model.
 
     The region was found on a smoothed image at a fixed threshold: its boundary lies
@@ -397,7 +397,11 @@ def refine_profile(x: np.ndarray, y: np.ndarray, evidence: np.ndarray, grain_px:
     and above it (a larger step further inside, where the heap stands out more from the
     table than from the wall, is not the edge), placed where the profile crosses half
     way between the levels just above and just below it (a blurred step's centre,
-    whatever its contrast).
+    whatever its contrast), those levels read again clear of the blurred step.
+
+    Returns the refined rows, and with ``return_step`` also each column's step (the
+    level below the edge minus the level above it, in ``evidence`` units): where it is
+    a few units only, the heap barely stands out there and the row is a guess.
     """
     from scipy.ndimage import median_filter, uniform_filter1d
 
@@ -421,15 +425,40 @@ def refine_profile(x: np.ndarray, y: np.ndarray, evidence: np.ndarray, grain_px:
     # (the background level is about 1: the ratio is taken with that floor)
     kb = np.argmax(np.log1p(below) - np.log1p(above), axis=1)
     rows = np.arange(prof.shape[0])
-    half = 0.5 * (below[rows, kb] + above[rows, kb])
-    b = i[kb]
-    offs = np.arange(-m, m + 1)
-    idx = np.clip(b[:, None] + offs[None, :], 1, ks.size - 1)
+    pos = _half_crossing(prof, i[kb], 0.5 * (below[rows, kb] + above[rows, kb]), m)
+    # The largest ratio lies outside the step's centre (the ratio is most sensitive to
+    # the level above it), so the level below was read partly over the blurred step
+    # and the half-way level came out low: outside the edge by up to a pixel where the
+    # heap stands out strongly (against a light wall) and not where it stands out little
+    # (against the table), which tilts a flank crossing both. Read both levels again
+    # clear of the step, on either side of the crossing found, and cross again.
+    gap = 2  # (the nearest sample 3 px above the crossing and 2 px below it)
+    for _ in range(2):
+        k0 = np.clip(np.round(pos).astype(int), gap + m, ks.size - gap - m)
+        above = (cs[rows, k0 - gap] - cs[rows, k0 - gap - m]) / m
+        below = (cs[rows, k0 + gap + m] - cs[rows, k0 + gap]) / m
+        pos = _half_crossing(prof, k0, 0.5 * (above + below), gap + 1, fallback=pos)
+    y_edge = (ref + ks[0] + pos).astype(float)
+    if return_step:
+        return y_edge, (below - above).astype(float)
+    return y_edge
+
+
+def _half_crossing(prof: np.ndarray, b: np.ndarray, half: np.ndarray, reach: int,
+                   fallback: np.ndarray | None = None) -> np.ndarray:
+    """Sub-pixel index where each row of ``prof`` rises through ``half``, nearest ``b``.
+
+    Rows with no upward crossing within ``reach`` of ``b`` keep ``fallback`` (``b - 0.5``
+    when none is given).
+    """
+    rows = np.arange(prof.shape[0])
+    offs = np.arange(-reach, reach + 1)
+    idx = np.clip(b[:, None] + offs[None, :], 1, prof.shape[1] - 1)
     lo, hi = prof[rows[:, None], idx - 1], prof[rows[:, None], idx]
     up = (lo < half[:, None]) & (hi >= half[:, None])
-    j = np.argmin(np.where(up, np.abs(offs)[None, :], 10 * m), axis=1)
+    j = np.argmin(np.where(up, np.abs(offs)[None, :], 10 * reach), axis=1)
     ii = idx[rows, j]
     lo, hi = prof[rows, ii - 1], prof[rows, ii]
     frac = np.clip((half - lo) / np.maximum(hi - lo, 1e-6), 0.0, 1.0)
-    pos = np.where(up.any(axis=1), ii - 1 + frac, b - 0.5)
-    return (ref + ks[0] + pos).astype(float)
+    base = b - 0.5 if fallback is None else fallback
+    return np.where(up.any(axis=1), ii - 1 + frac, base)
