@@ -94,6 +94,19 @@ def test_a_heap_of_the_tables_colour_and_hue_is_refused_for_that_reason():
         assert err > 1.0
 
 
+def test_an_outline_that_barely_stands_out_is_refused_not_reported_degrees_off():
+    # Lentil on oak, 14 deg above the table (seed 2053, outside the test set): along
+    # its left flank the heap differs from the table by about the table's own noise. Its
+    # outline there is a guess; measured anyway, the flank is 2.2 deg off, and the
+    # ragged-outline gate alone lets it through.
+    sc = scene_photo(**random_scene(2053, "bench"))
+    m = measure(sc.image[:, :, ::-1])
+    assert not m.ok and "stands out from the table and wall by less than 3 times" in m.error
+    lifted = measure(sc.image[:, :, ::-1], limits={"max_scene_weak_edge": 1.0})
+    assert lifted.ok
+    assert abs(lifted.left_deg - sc.truth["left_deg"]) > 1.5
+
+
 def test_the_fitting_window_follows_how_the_toe_was_found(results):
     from reposekit.imaging.pipeline import FIT_RANGE, validate_options
 
@@ -231,16 +244,30 @@ def test_refine_profile_finds_the_edge_from_a_boundary_several_grains_off():
     g = 3.0
     coarse = true - 4.5 * g + 3 * g * (np.sin(x / 9.0) > 0.7)
     y = refine_profile(x, coarse, ev, g)
-    # The edge is where a pixel is half covered, on the line. Found within about a pixel
-    # (just outside it: the level below the step is read over the blurred step, more so
-    # where the heap stands out strongly), and parallel to it, where the coarse boundary
-    # was 13 px off.
-    assert np.median(np.abs(y - true)) < 1.0
+    # The edge is where a pixel is half covered, on the line. Found within a few tenths
+    # of a pixel, and parallel to it, where the coarse boundary was 13 px off.
+    assert np.median(np.abs(y - true)) < 0.3
     fit = np.polyfit(x, y, 1)
     assert abs(np.degrees(np.arctan(fit[0])) - np.degrees(np.arctan(slope))) < 0.1
     # Not the larger step further inside (the heap against the table, lower down), nor
     # the wall-to-table boundary.
-    assert np.percentile(np.abs(y - true), 95) < 2.5
+    assert np.percentile(np.abs(y - true), 95) < 1.5
+
+
+def test_refined_edge_does_not_move_with_the_contrast_along_a_flank():
+    # A heap standing out 40 times the noise against the wall and 30 against the table:
+    # read with its levels next to the step, the edge lay 1.3 px outside the line against
+    # the wall and 0.9 px against the table, a tilt of a flank crossing both; read clear
+    # of the step, it lies at the same place on both.
+    from reposekit.imaging.scene import refine_profile
+
+    ev, (y0, slope) = _step_scene(heap_on_wall=40.0)
+    x = np.arange(40, 360).astype(float)
+    true = y0 + slope * x
+    y = refine_profile(x, true - 13.5 + 9 * (np.sin(x / 9.0) > 0.7), ev, 3.0)
+    on_wall = true < 180
+    assert abs(np.median((y - true)[on_wall]) - np.median((y - true)[~on_wall])) < 0.1
+    assert abs(np.median(y - true)) < 0.3
 
 
 def test_front_edge_is_not_a_line_of_the_tables_pattern_under_the_heap():

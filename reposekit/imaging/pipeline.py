@@ -31,10 +31,11 @@ __all__ = ["measure", "measure_image", "validate_options", "DEFAULTS", "FIT_RANG
 #: Where the toe is where the contour meets the base line, the lowest fifth is left out
 #: (grains roll out onto the table there). Where it is where the outline leaves its
 #: straight line (a bench scene, :func:`reposekit.imaging.flanks.departure_toe`), the
-#: straight part reaches down to it: the fit then takes more of it, which halves the
-#: error the grains along the outline leave in the slope (a 60 % window over grains of
-#: 0.5-0.9 % of the width leaves 0.17-0.19 deg mean, 0.7-0.9 deg worst; 78 %: 0.10-0.13,
-#: 0.5), stopping short of the rounded apex.
+#: straight part reaches down to it: the fit then takes more of it, which cuts the
+#: error the grains along the outline leave in the slope by a third (exact outlines of
+#: heaps with grains of 0.5-0.9 % of the width: 0.17-0.19 deg mean, 0.7-0.9 deg worst
+#: over 60 % of the height; 0.11-0.14 and 0.6 over 78 %), stopping short of the
+#: rounded apex.
 FIT_RANGE = {"base line": (0.2, 0.8), "straight flank": (0.12, 0.9)}
 
 DEFAULTS = {
