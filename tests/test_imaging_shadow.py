@@ -132,6 +132,24 @@ def test_an_outline_broken_on_one_side_is_refused_not_read_as_a_slope_at_a_wall(
     assert abs(one.right_deg - t["right_deg"]) < 1.0
 
 
+def test_a_stretch_of_outline_left_out_of_the_fit_is_said_and_drawn(results):
+    # Seed 42: where the right flank crosses the table's back edge the outline climbs
+    # that edge for a few grains. The stretch is left out of the fit, said, and drawn.
+    from reposekit.imaging.overlay import draw_overlay
+
+    t, m = results[list(SEEDS).index(42)]
+    assert m.ok and abs(m.right_deg - t["right_deg"]) < 0.3
+    runs = m.flanks["right"].left_out_px
+    assert runs and all(len(r) >= 5 for r in runs)
+    assert any("of the right flank's fitted outline was left out" in w for w in m.warnings)
+    sc = scene_photo(**random_scene(42, "shadow"))
+    ov = draw_overlay(sc.image, m)
+    x, y = (int(round(v)) for v in runs[0][len(runs[0]) // 2])
+    patch = ov[y - 1:y + 2, x - 1:x + 2].reshape(-1, 3).astype(int)
+    assert np.any((patch[:, 2] > 200) & (patch[:, 1] > 100) & (patch[:, 1] < 180)
+                  & (patch[:, 0] < 60))                     # orange (BGR)
+
+
 def test_a_table_of_the_walls_colour_seen_from_just_above_is_read_on_its_one_edge(results):
     # A white table before a white wall, the camera 2 deg above it: only the table's front
     # edge shows as a level edge. The gray threshold takes the table top in with the wall

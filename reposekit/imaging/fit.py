@@ -46,6 +46,8 @@ class LineFit:
         Points with non-zero final weight.
     u_range : tuple of float
         Extent of the kept points along ``u``.
+    left_out : ndarray of bool or None
+        Points left out as stretches off the line (:func:`line_clear_of_excursions`).
     """
 
     slope: float
@@ -58,6 +60,7 @@ class LineFit:
     n_eff: float
     inlier: np.ndarray = field(repr=False)
     u_range: tuple[float, float] = (np.nan, np.nan)
+    left_out: np.ndarray | None = field(default=None, repr=False)
 
     def predict(self, u):
         return self.intercept + self.slope * np.asarray(u, dtype=float)
@@ -205,7 +208,7 @@ def line_clear_of_excursions(u, v, depart: float, run: int, *, max_left_out: flo
     -------
     LineFit
         ``n`` counts all points given; ``inlier`` is False on the stretches left out
-        as well as on the biweight's outliers.
+        (``left_out``) as well as on the biweight's outliers.
     """
     from scipy.ndimage import binary_dilation, uniform_filter1d
 
@@ -232,7 +235,7 @@ def line_clear_of_excursions(u, v, depart: float, run: int, *, max_left_out: flo
     if out.any():
         inlier = np.zeros(u.size, bool)
         inlier[~out] = fit.inlier
-        fit.inlier, fit.n = inlier, int(u.size)
+        fit.inlier, fit.n, fit.left_out = inlier, int(u.size), out
     return fit
 
 

@@ -51,6 +51,9 @@ class FlankResult:
     segments: list[Segment] = field(default_factory=list)
     toe_px: tuple[float, float] | None = None
     bed_height_px: float = 0.0
+    #: Stretches of outline left out of the fit (polylines, image pixels): they departed
+    #: from the line, traced on something else (a shadow's rim, a band edge).
+    left_out_px: list = field(default_factory=list)
 
     def to_dict(self) -> dict:
         d = dict(self.__dict__)

@@ -17,6 +17,7 @@ _GREEN, _BLUE, _RED, _YELLOW, _WHITE = (60, 200, 60), (255, 120, 0), (0, 0, 255)
     (255, 255, 255)
 _DARK, _LIGHT_RED = (30, 30, 30), (90, 90, 255)  # label boxes; an error on a dark box
 _CYAN, _MAGENTA = (230, 210, 40), (220, 60, 220)  # scene classes: level edges, cast shadow
+_ORANGE = (0, 140, 255)  # outline left out of a flank's fit
 
 
 def draw_overlay(image: np.ndarray, m: Measurement) -> np.ndarray:
@@ -45,6 +46,12 @@ def draw_overlay(image: np.ndarray, m: Measurement) -> np.ndarray:
     if m.base.get("points_px"):
         a, b = m.base["points_px"]
         cv2.line(img, P(a), P(b), _BLUE, thick, cv2.LINE_AA)
+    for f in m.flanks.values():
+        for run in f.left_out_px:
+            pts = (np.asarray(run) * k).round().astype(np.int32).reshape(-1, 1, 2)
+            cv2.polylines(img, [pts], False, _ORANGE, thick + 1, cv2.LINE_AA)
+    if any(f.left_out_px for f in m.flanks.values()):
+        extra += (("outline left out of the fit", "line", _ORANGE),)
     for side, f in m.flanks.items():
         a, b = f.line_px
         cv2.line(img, P(a), P(b), _RED, thick + 1, cv2.LINE_AA)

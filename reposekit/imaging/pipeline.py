@@ -725,6 +725,20 @@ def _fit_flank(fl: Flank, fit_range, o, limits, height, px, to_img, grain_px=Non
     if np.sign(fit.slope) != expected:
         return None, (f"the {fl.side} flank does not fall away from the apex (fitted slope "
                       "goes the wrong way): no heap shape found"), warnings
+    left_out_px = []
+    if fit.left_out is not None:
+        u_w, v_w = fl.u[sel], fl.v[sel]
+        # Contiguous stretches of points left out, each drawn as a polyline.
+        edges = np.flatnonzero(np.diff(np.r_[0, fit.left_out.astype(np.int8), 0]))
+        for a, b in zip(edges[::2], edges[1::2], strict=True):
+            xi, yi = to_img(u_w[a:b], v_w[a:b])
+            left_out_px.append(np.column_stack([xi, yi]).round(1).tolist())
+        share = float(fit.left_out.mean())
+        if share > limits["warn_left_out"]:
+            warnings.append(f"{share:.0%} of the {fl.side} flank's fitted outline was left out: "
+                            "stretches departing from its line by more than 1.5 grains "
+                            "(traced on a shadow's rim, a band edge, or a patch of the "
+                            "table's colour)")
     curv = _bend(fl, *limits["bend_range"])
     curved = bool(abs(curv["delta_deg"]) > limits["curved_deg"]
                   and abs(curv["t"]) > limits["curved_t"])
@@ -739,7 +753,8 @@ def _fit_flank(fl: Flank, fit_range, o, limits, height, px, to_img, grain_px=Non
         r2=fit.r2, n_points=fit.n, n_eff=fit.n_eff, fit_range=(lo, hi),
         line_px=((float(xi[0]), float(yi[0])), (float(xi[1]), float(yi[1]))),
         curvature_deg=curv["delta_deg"], curvature_t=curv["t"], curved=curved,
-        segments=segments, toe_px=(float(toe_x), float(toe_y)), bed_height_px=fl.bed_v * px)
+        segments=segments, toe_px=(float(toe_x), float(toe_y)), bed_height_px=fl.bed_v * px,
+        left_out_px=left_out_px)
     return res, None, warnings
 
 

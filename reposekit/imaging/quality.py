@@ -31,6 +31,7 @@ DEFAULT_LIMITS = {
     "max_scene_rel_rms": 0.03,     # a heap read from a bench scene: a flank this rough, refuse
     "min_scene_edge_step": 3.0,    # ... its outline's step from the bands, in their noise
     "max_scene_weak_edge": 0.3,    # ... weaker than that along more of the fit: refuse
+    "warn_left_out": 0.2,          # ... stretches left out of a flank's fit: warn above
 }
 
 
