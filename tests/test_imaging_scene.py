@@ -107,6 +107,18 @@ def test_an_outline_that_barely_stands_out_is_refused_not_reported_degrees_off()
     assert abs(lifted.left_deg - sc.truth["left_deg"]) > 1.5
 
 
+def test_an_outline_that_leaves_its_angle_uncertain_is_refused():
+    # Soy on pine, 8 deg above the table (seed 3105, outside the test set): seeds of the
+    # table's hue. The outline scatters by only 1.7 % of the heap's height, but in long
+    # swings, so that the angle's standard error is 0.8 deg; reported, it is 1.7 deg off.
+    sc = scene_photo(**random_scene(3105, "bench"))
+    m = measure(sc.image[:, :, ::-1])
+    assert not m.ok and "its angle is uncertain by" in m.error
+    lifted = measure(sc.image[:, :, ::-1], limits={"max_scene_se_deg": 9.0})
+    assert lifted.ok and lifted.left_se_deg > 0.7
+    assert abs(lifted.left_deg - sc.truth["left_deg"]) > 1.5
+
+
 def test_the_fitting_window_follows_how_the_toe_was_found(results):
     from reposekit.imaging.pipeline import FIT_RANGE, validate_options
 

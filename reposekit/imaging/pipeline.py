@@ -675,9 +675,10 @@ def _window(fl: Flank, fit_range, o: dict, limits: dict) -> tuple[float, float]:
 def _untraced_flanks(flanks: dict, split, r: _Reading, limits, height, px) -> list[str]:
     """Why flanks read against bands of similar colour were not traced cleanly (if so).
 
-    There a ragged outline, or one that barely stands out from the table and wall,
-    means the heap was not told from them (not that the heap is rough): refuse rather
-    than report it.
+    There a ragged outline (its scatter a large part of the heap's height, or enough to
+    leave the angle uncertain by most of a degree), or one that barely stands out from
+    the table and wall, means the heap was not told from them (not that the heap is
+    rough): refuse rather than report it.
     """
     reasons = []
     for side, res in flanks.items():
@@ -688,6 +689,13 @@ def _untraced_flanks(flanks: dict, split, r: _Reading, limits, height, px) -> li
                 f"and wall (fit rms {rel:.1%} of the heap height, limit "
                 f"{limits['max_scene_rel_rms']:.1%}): the heap is too close to them in "
                 "colour and texture")
+            continue
+        if res.se_deg > limits["max_scene_se_deg"]:
+            reasons.append(
+                f"the {side} flank's outline, traced against the table and wall, scatters so "
+                f"that its angle is uncertain by {res.se_deg:.2f} deg (standard error, limit "
+                f"{limits['max_scene_se_deg']:g}): the heap is too close to them in colour and "
+                "texture")
             continue
         if r.step is None:
             continue
