@@ -87,11 +87,12 @@ def test_a_heap_of_the_tables_colour_and_hue_is_refused_for_that_reason():
     assert "too close to them in colour and texture" in m.error, m.error
     # Lifting the gates shows why: the reading would be off.
     lifted = measure(sc.image[:, :, ::-1], limits={"max_scene_rel_rms": 1.0,
+                                                   "max_scene_se_deg": 9.0,
                                                    "max_scene_weak_edge": 1.0})
-    if lifted.ok:
-        err = max(abs(lifted.left_deg - sc.truth["left_deg"]),
-                  abs(lifted.right_deg - sc.truth["right_deg"]))
-        assert err > 1.0
+    assert lifted.ok, lifted.error
+    err = max(abs(lifted.left_deg - sc.truth["left_deg"]),
+              abs(lifted.right_deg - sc.truth["right_deg"]))
+    assert err > 1.0
 
 
 def test_an_outline_that_barely_stands_out_is_refused_not_reported_degrees_off():
