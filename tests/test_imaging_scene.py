@@ -120,6 +120,21 @@ def test_an_outline_that_leaves_its_angle_uncertain_is_refused():
     assert abs(lifted.left_deg - sc.truth["left_deg"]) > 1.5
 
 
+def test_one_slope_at_a_wall_that_is_not_there_is_read_as_the_heap_on_the_table():
+    # Seed 3111 (outside the test set): a level camera, the table top edge-on, so one
+    # level edge only, read first by the gray threshold. Where the heap is of the wall's
+    # colour the threshold lost its left flank and reported one slope against a wall;
+    # standing on the table edge, the heap has two flanks.
+    sc = scene_photo(**random_scene(3111, "bench"))
+    m = measure(sc.image[:, :, ::-1])
+    assert m.ok and m.mode == "both" and m.base["method"] == "toes on level edges"
+    assert any("where the picture shows none" in w for w in m.warnings)
+    for side in ("left", "right"):
+        assert abs(getattr(m, f"{side}_deg") - sc.truth[f"{side}_deg"]) < 0.5
+    # A slope that does stand against a wall keeps its one flank (the accuracy set's
+    # single slopes, tests/test_imaging_accuracy.py, are read so on their table edge).
+
+
 def test_the_fitting_window_follows_how_the_toe_was_found(results):
     from reposekit.imaging.pipeline import FIT_RANGE, validate_options
 

@@ -276,6 +276,24 @@ def _measure_into(m: Measurement, img: np.ndarray, decode_factor: float, o: dict
                 _check_same_support(reading, scene_reading)
             m.warnings += reading.warnings
             _finish(m, reading, o, limits, px, x_off, y_off)
+            one_edge = (scene_error is None and len(bands) == 1 and o["base"] == "auto"
+                        and img.ndim == 3)
+            if one_edge and o["flanks"] == "auto" and m.mode != "both":
+                # One slope against a wall, on a table edge: if what stands on that edge
+                # reads as a heap with two flanks, there was no wall (the threshold lost the
+                # other flank where the heap is of the wall's colour); a real wall stands out
+                # from the bands too, and that reading then finds no second flank.
+                slope = replace(m, warnings=list(m.warnings))
+                m.__dict__.update(replace(before, warnings=list(before.warnings)).__dict__)
+                _, error = _try_scene(m, *scene_args)
+                if error is None and m.mode == "both":
+                    m.warnings.append(
+                        "one level edge across the picture: read as a heap standing on the "
+                        f"table, with two flanks (the gray threshold had found one slope "
+                        f"against a wall on the {'left' if slope.mode == 'right' else 'right'}"
+                        ", where the picture shows none)")
+                    return _after_reading(m, img, edges, px, x_off, y_off, decode_factor)
+                m.__dict__.update(slope.__dict__)
         except (MeasureError, BaseError, FlankError) as exc:
             if scene_error is None:
                 # One level edge only (a table top of the wall's colour, seen from just above
@@ -482,11 +500,18 @@ def _read_scene(color, edges, roll_ref, o, limits, px) -> _Reading:
     if o["flanks"] == "auto" and split.mode != "both":
         # A heap standing free on the table has two flanks; a side ending high is an
         # outline broken where the heap was not told from the table (a box's wall
-        # stands out from the bands too: ask for its one flank by name).
+        # stands out from the bands too: ask for its one flank by name). Read it as two
+        # flanks, for the gates below to judge the broken one; refuse where even that
+        # finds none.
         wall = "left" if split.mode == "right" else "right"
-        raise FlankError(f"the {wall} side of the heap standing on the table ends high, "
-                         "with no flank: its outline was not told from the table there "
-                         "(for one slope against a wall, ask for its flank by name)")
+        try:
+            split = find_flanks(u, v, flanks="both", border_left=border_left,
+                                border_right=border_right)
+        except FlankError:
+            raise FlankError(f"the {wall} side of the heap standing on the table ends high, "
+                             "with no flank: its outline was not told from the table there "
+                             "(for one slope against a wall, ask for its flank by name)"
+                             ) from None
     # The toes: where each flank leaves its straight line (seen from above the table the
     # footprint's outline continues below them). Two passes: from the upper flank, then
     # from the fitting window between that toe and the apex.
