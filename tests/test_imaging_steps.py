@@ -101,6 +101,32 @@ def test_a_stretch_traced_on_something_else_is_left_out_of_the_line(start, stop,
     assert np.median(left_out) > 0.9
 
 
+def test_the_curvature_check_leaves_out_what_the_fit_left_out():
+    # A straight right flank (apex at u = 0, toe at u = 300) whose upper half was traced
+    # 7 px off its line for 60 columns: read with that stretch, its halves differ by
+    # degrees more than the clean flank's ("curved"); without it, as the clean flank's.
+    from reposekit.imaging.flanks import Flank
+    from reposekit.imaging.pipeline import _bend
+
+    rng = np.random.default_rng(0)
+    u = np.arange(301.0)
+    v = 200.0 - 0.7 * u + np.convolve(rng.normal(0, 1, u.size + 8), np.ones(9) / 2.0, "valid")
+    off = (u > 40) & (u <= 100)
+    v[off] += 7.0
+    fl = Flank("right", u, v, v.copy(), 300, float(v[300]), 200.0)
+    with_it = _bend(fl, 0.1, 0.9)
+    fit = line_clear_of_excursions(u[fl.window(0.1, 0.9)], v[fl.window(0.1, 0.9)], 4.5, 6)
+    excluded = np.zeros(u.size, bool)
+    excluded[np.flatnonzero(fl.window(0.1, 0.9))[fit.left_out]] = True
+    assert excluded[off].mean() > 0.9
+    without = _bend(fl, 0.1, 0.9, excluded)
+    v_clean = v - np.where(off, 7.0, 0.0)
+    clean = _bend(Flank("right", u, v_clean, v_clean.copy(), 300, float(v_clean[300]), 200.0),
+                  0.1, 0.9)
+    assert abs(with_it["delta_deg"] - clean["delta_deg"]) > 2.0
+    assert abs(without["delta_deg"] - clean["delta_deg"]) < 0.5
+
+
 def test_a_curved_flank_is_not_cut_down_to_a_line():
     # A parabola departs from its chord everywhere: more than 40 % would go, so the
     # first fit stands (the curvature check, not this, reports it).

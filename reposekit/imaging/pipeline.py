@@ -759,7 +759,9 @@ def _fit_flank(fl: Flank, fit_range, o, limits, height, px, to_img, grain_px=Non
         return None, (f"the {fl.side} flank does not fall away from the apex (fitted slope "
                       "goes the wrong way): no heap shape found"), warnings
     left_out_px = []
+    excluded = np.zeros(fl.u.size, bool)  # (of the flank's points: the stretches left out)
     if fit.left_out is not None:
+        excluded[np.flatnonzero(sel)[fit.left_out]] = True
         u_w, v_w = fl.u[sel], fl.v[sel]
         # Contiguous stretches of points left out, each drawn as a polyline.
         edges = np.flatnonzero(np.diff(np.r_[0, fit.left_out.astype(np.int8), 0]))
@@ -772,7 +774,7 @@ def _fit_flank(fl: Flank, fit_range, o, limits, height, px, to_img, grain_px=Non
                             "stretches departing from its line by more than 1.5 grains "
                             "(traced on a shadow's rim, a band edge, or a patch of the "
                             "table's colour)")
-    curv = _bend(fl, *limits["bend_range"])
+    curv = _bend(fl, *limits["bend_range"], excluded)
     curved = bool(abs(curv["delta_deg"]) > limits["curved_deg"]
                   and abs(curv["t"]) > limits["curved_t"])
     segments = _segments(fl)
@@ -791,17 +793,18 @@ def _fit_flank(fl: Flank, fit_range, o, limits, height, px, to_img, grain_px=Non
     return res, None, warnings
 
 
-def _bend(fl: Flank, lo: float, hi: float) -> dict:
+def _bend(fl: Flank, lo: float, hi: float, excluded: np.ndarray | None = None) -> dict:
     """Curvature check: upper-half minus lower-half angle of the flank between ``lo``, ``hi``.
 
     Positive: steeper towards the apex (concave, as a slope that ran out onto a bed);
     negative: flatter towards the apex (convex, a rounded heap). ``t`` is the
-    difference over its standard error (autocorrelation-corrected fits).
+    difference over its standard error (autocorrelation-corrected fits). Points
+    ``excluded`` (stretches the flank's fit left out) are left out here too.
     """
     mid = 0.5 * (lo + hi)
     parts = []
     for a, b in ((lo, mid), (mid, hi)):
-        sel = fl.window(a, b)
+        sel = fl.window(a, b) if excluded is None else fl.window(a, b) & ~excluded
         if sel.sum() < 8:
             return {"delta_deg": float("nan"), "t": float("nan")}
         parts.append(robust_line(fl.u[sel], fl.v[sel]))
