@@ -113,6 +113,7 @@ def _full_in_pieces(params, seed, folder, piece):
     flank = vt.measure(x, r)
     out = {
         "case": f"paper-optimum-{params.shape.model}-{params.model.rolling}",
+        "random_seed": seed,
         "seeds": sim.n_bodies, "spheres": int(len(r)), "wall_s": round(wall, 1),
         "sim_time_s": round(sim.time, 3), "steps": int(sim.step_count), "dt_s": sim.dt,
         "sphere_steps_per_s": round(len(r) * sim.step_count / wall) if wall > 0 else None,
