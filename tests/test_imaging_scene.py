@@ -147,8 +147,13 @@ def test_the_fitting_window_follows_how_the_toe_was_found(results):
     sc = scene_photo(**random_scene(100, "bench"))
     m = measure(sc.image[:, :, ::-1], fit_range=(0.2, 0.8))
     assert m.ok and all(f.fit_range == (0.2, 0.8) for f in m.flanks.values())
-    # ... and a heap read above a base line keeps the toe's fifth out.
-    assert FIT_RANGE["base line"] == (0.2, 0.8)
+    # ... and a heap read above a base line (a side view) keeps the toe's fifth out.
+    from reposekit.synth import synth_heap
+
+    side = measure(synth_heap(megapixels=0.5, seed=3).image[:, :, ::-1])
+    assert side.ok and side.base["method"] != "toes on level edges"
+    assert all(f.fit_range == FIT_RANGE["base line"] == (0.2, 0.8)
+               for f in side.flanks.values())
 
 
 def test_no_angle_two_degrees_off_with_ok_true(results):

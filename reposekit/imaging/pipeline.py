@@ -270,50 +270,52 @@ def _measure_into(m: Measurement, img: np.ndarray, decode_factor: float, o: dict
         scene_reading, scene_error = _try_scene(m, *scene_args)
     if scene_error is not None or not is_scene:
         before = replace(m, warnings=list(m.warnings), flanks={}, segments=[])
+        # One level edge only (a table top of the wall's colour, seen from just above it):
+        # read first by the threshold, as a side view on a table edge; what stands on that
+        # edge may still be read as on a table where that fails or finds a wall.
+        one_edge = len(bands) == 1 and o["base"] == "auto" and img.ndim == 3
         try:
             reading = _read_binary(m, work, o, limits, px, roll_ref, scene_error, edges)
             if scene_error is not None and scene_reading is not None:
                 _check_same_support(reading, scene_reading)
             m.warnings += reading.warnings
             _finish(m, reading, o, limits, px, x_off, y_off)
-            one_edge = (scene_error is None and len(bands) == 1 and o["base"] == "auto"
-                        and img.ndim == 3)
-            if one_edge and o["flanks"] == "auto" and m.mode != "both":
-                # One slope against a wall, on a table edge: if what stands on that edge
-                # reads as a heap with two flanks, there was no wall (the threshold lost the
-                # other flank where the heap is of the wall's colour); a real wall stands out
-                # from the bands too, and that reading then finds no second flank.
-                slope = replace(m, warnings=list(m.warnings))
-                m.__dict__.update(replace(before, warnings=list(before.warnings)).__dict__)
-                _, error = _try_scene(m, *scene_args)
-                if error is None and m.mode == "both":
-                    m.warnings.append(
-                        "one level edge across the picture: read as a heap standing on the "
-                        f"table, with two flanks (the gray threshold had found one slope "
-                        f"against a wall on the {'left' if slope.mode == 'right' else 'right'}"
-                        ", where the picture shows none)")
-                    return _after_reading(m, img, edges, px, x_off, y_off, decode_factor)
-                m.__dict__.update(slope.__dict__)
+            # One slope against a wall, on a table edge: if what stands on that edge reads
+            # as a heap with two flanks, there was no wall (the threshold lost the other
+            # flank where the heap is of the wall's colour); a real wall stands out from the
+            # bands too, and that reading then finds no second flank.
+            wall = "left" if m.mode == "right" else "right"
+            if one_edge and o["flanks"] == "auto" and m.mode != "both" and _read_on_one_edge(
+                    m, before, scene_args, lambda r: r.mode == "both"):
+                m.warnings.append("one level edge across the picture: read as a heap standing "
+                                  "on the table, with two flanks (the gray threshold had found "
+                                  f"one slope against a wall on the {wall}, where the picture "
+                                  "shows none)")
         except (MeasureError, BaseError, FlankError) as exc:
             if scene_error is None:
-                # One level edge only (a table top of the wall's colour, seen from just above
-                # it): read first by the threshold, as a side view on a table edge; where that
-                # fails, what stands on that edge may still be read as on a table.
-                if len(bands) == 1 and o["base"] == "auto" and img.ndim == 3:
-                    failed = replace(m, warnings=list(m.warnings))
-                    m.__dict__.update(before.__dict__)
-                    _, error = _try_scene(m, *scene_args)
-                    if error is None:
-                        m.warnings.append("one level edge across the picture: read as a heap "
-                                          "standing on the table, the gray threshold having "
-                                          f"failed ({exc})")
-                        return _after_reading(m, img, edges, px, x_off, y_off, decode_factor)
-                    m.__dict__.update(failed.__dict__)
+                if one_edge and _read_on_one_edge(m, before, scene_args, lambda r: True):
+                    m.warnings.append("one level edge across the picture: read as a heap "
+                                      "standing on the table, the gray threshold having "
+                                      f"failed ({exc})")
+                    return _after_reading(m, img, edges, px, x_off, y_off, decode_factor)
                 raise
             # Both readings failed: the scene's reason first (the picture shows bands).
             raise MeasureError(f"{scene_error} (read as a heap standing on the table); by "
                                f"the gray threshold alone: {exc}") from None
     return _after_reading(m, img, edges, px, x_off, y_off, decode_factor)
+
+
+def _read_on_one_edge(m: Measurement, before: Measurement, scene_args, accept) -> bool:
+    """Read ``m``'s picture again as a heap standing on its one level edge, from the state
+    ``before`` the gray threshold's reading; keep it where it works and ``accept(m)`` holds,
+    else restore ``m`` as it was."""
+    kept = replace(m, warnings=list(m.warnings))
+    m.__dict__.update(replace(before, warnings=list(before.warnings)).__dict__)
+    _, error = _try_scene(m, *scene_args)
+    if error is None and accept(m):
+        return True
+    m.__dict__.update(kept.__dict__)
+    return False
 
 
 def _try_scene(m: Measurement, color, edges, roll_ref, o, limits, px, x_off, y_off):
