@@ -173,6 +173,22 @@ def test_no_angle_two_degrees_off_with_ok_true(results):
                 assert abs(getattr(m, f"{s}_deg") - row[f"{s}_deg"]) <= 2.0, f
 
 
+@pytest.mark.xfail(strict=True, reason="known defect: with less sensor noise than the test "
+                   "sets draw (1 gray level, not 1.5-5) JPEG artefacts pass a broken outline "
+                   "through the gates: shadow seed 27 comes out 2.67 deg off and bench seed "
+                   "102 2.02 deg, both ok; saved without JPEG both are refused, as at their "
+                   "drawn noise")
+def test_a_camera_with_little_noise_gets_no_angle_two_degrees_off_with_ok_true():
+    bad = []
+    for seed, kind in ((27, "shadow"), (102, "bench")):
+        sc = scene_photo(**{**random_scene(seed, kind), "noise": 1.0})
+        m = measure(sc.image[:, :, ::-1])
+        for s in ("left", "right"):
+            if m.ok and abs(getattr(m, f"{s}_deg") - sc.truth[f"{s}_deg"]) > 2.0:
+                bad.append((kind, seed, s))
+    assert not bad
+
+
 def test_roll_comes_from_the_table_edges_not_a_checked_cloth(results):
     # The rows of a checked cloth below the table are level lines too, but each margin sees
     # them at another phase of the pattern: paired across the picture they give a false

@@ -7,8 +7,8 @@ keep the shape's mean volume (number-weighted); a spread of 0 must leave every r
 
 from __future__ import annotations
 
-import hashlib
 import math
+import os
 
 import numpy as np
 import pytest
@@ -94,24 +94,32 @@ def test_drawn_clumps_have_the_spread_and_the_mean_volume_of_table1():
         2.0 * (3.0 * mean0 / (4.0 * math.pi)) ** (1.0 / 3.0), rel=1e-3)
 
 
-#: shape lines, seeds -> shape and sha256 (16 hex) of the sphere centres, rounded to 1e-12 m,
-#: of a reduced cylinder lift (seed 3) after 40 steps, recorded with the code before
-#: [shape] size_spread existed.
-_BEFORE = {("", 60): ((60, 3), "94ed4cf4e648a46c"),
-           ('model = "table1"\nspheres_per_clump = 3\n', 40): ((117, 3), "ef1a42333aeaca64")}
+#: Sphere centres (m) of a reduced cylinder lift (seed 3) after 40 steps, per shape: the
+#: code before [shape] size_spread existed gave these. Recorded first as sha256 digests of
+#: the centres rounded to 1e-12 m (94ed4cf4e648a46c, and ef1a42333aeaca64 for the clumps);
+#: with the same code, a fresh install on 2026-12-21 gives the clumps' last digits otherwise
+#: (ad319a89b81839e3; neither scipy 1.16, trimesh 4.12, numba 0.67, numpy 2.3 nor a generic
+#: CPU target alone restores it), so the arrays are kept and compared to 0.1 micrometre, far
+#: below what any change to a run gives (a seed drawn otherwise moves by millimetres).
+_BEFORE = {"spheres_60": ("", 60),
+           "table1_3spheres_40": ('model = "table1"\nspheres_per_clump = 3\n', 40)}
+_BEFORE_FILE = os.path.join(os.path.dirname(__file__), "data",
+                            "positions_before_size_spread.npz")
 
 
 @pytest.mark.parametrize("case", list(_BEFORE))
-@pytest.mark.parametrize("spread", ["", "size_spread = 0.0\n"])
-def test_no_spread_reproduces_the_positions_of_before(case, spread):
-    lines, count = case
-    vt = scenarios.reduced_cylinder_lift(loads_params("[shape]\n" + lines + spread), seed=3,
-                                         count=count)
-    vt.sim.run(40 * vt.sim.dt)
-    x = vt.sim.sphere_positions()
-    shape, digest = _BEFORE[case]
-    assert x.shape == shape
-    assert hashlib.sha256(np.round(x, 12).tobytes()).hexdigest()[:16] == digest
+def test_no_spread_reproduces_the_positions_of_before(case):
+    lines, count = _BEFORE[case]
+    runs = []
+    for spread in ("", "size_spread = 0.0\n"):
+        vt = scenarios.reduced_cylinder_lift(loads_params("[shape]\n" + lines + spread),
+                                             seed=3, count=count)
+        vt.sim.run(40 * vt.sim.dt)
+        runs.append(vt.sim.sphere_positions())
+    np.testing.assert_array_equal(runs[0], runs[1])  # spread 0 is no spread, to the bit
+    before = np.load(_BEFORE_FILE)[case]
+    assert runs[0].shape == before.shape
+    np.testing.assert_allclose(runs[0], before, rtol=0.0, atol=1e-7)
 
 
 def test_no_spread_keeps_run_keys_and_files():

@@ -1,0 +1,127 @@
+"""Accuracy of ``measure`` on generated bench scenes (:mod:`reposekit.synth_scenes`).
+
+Prints one JSON object: for each set of seeds, how many scenes were measured, the flank
+errors (mean and worst of |measured - truth|, deg), the worst antisymmetric part
+(left error - right error) / 2, the worst error of the camera roll, the flanks more than
+1 and 2 deg off with ``ok: true``, and each refusal's reason; the time taken and the
+versions. The truths are geometric (the tangent lines of the projected cone), so these
+are the figures quoted in ``docs/measurement.md`` for issues 16 and 19.
+
+Usage::
+
+    python benchmarks/scene_accuracy.py                       # the two test sets
+    python benchmarks/scene_accuracy.py --kind bench --seeds 1100-1159,3100-3159
+    python benchmarks/scene_accuracy.py --kind shadow --seeds 0-59 --noise 1.0
+    python benchmarks/scene_accuracy.py --kind bench --seeds 100-159 --lift-gates
+
+``--noise`` and ``--jpeg-quality`` (0: no JPEG) override what each scene drew;
+``--lift-gates`` lifts the scene gates (rms, standard error, weak step) to show what the
+refused scenes would have given.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from multiprocessing import Pool
+
+import numpy as np
+
+LIFTED = {"max_scene_rel_rms": 1.0, "max_scene_se_deg": 99.0, "max_scene_weak_edge": 1.0}
+
+
+def _seeds(text: str) -> list[int]:
+    out = []
+    for part in text.split(","):
+        a, _, b = part.strip().partition("-")
+        out += list(range(int(a), int(b or a) + 1))
+    return out
+
+
+def _one(job) -> dict:
+    from reposekit.imaging import measure
+    from reposekit.synth_scenes import random_scene, scene_photo
+
+    kind, seed, override, limits = job
+    sc = scene_photo(**{**random_scene(seed, kind), **override})
+    m = measure(sc.image[:, :, ::-1], limits=limits)
+    t = sc.truth
+    if not m.ok:
+        return {"seed": seed, "ok": False, "reason": m.error}
+    return {"seed": seed, "ok": True, "mode": m.mode,
+            "left_err": None if m.left_deg is None else m.left_deg - t["left_deg"],
+            "right_err": None if m.right_deg is None else m.right_deg - t["right_deg"],
+            "roll_err": m.roll_deg - t["roll_deg"], "base": m.base["method"]}
+
+
+def summarize(rows: list[dict]) -> dict:
+    """Figures of one set of per-scene results (see the module notes)."""
+    ok = [r for r in rows if r["ok"] and r["left_err"] is not None
+          and r["right_err"] is not None]
+    out = {"scenes": len(rows), "measured": sum(r["ok"] for r in rows)}
+    out["measured_share"] = out["measured"] / max(len(rows), 1)
+    if ok:
+        e = np.array([(r["left_err"], r["right_err"]) for r in ok])
+        anti = np.abs(e[:, 0] - e[:, 1]) / 2
+        worst = np.abs(e).max(axis=1)
+        out.update(
+            flank_error_mean_deg=float(np.abs(e).mean()),
+            flank_error_worst_deg=float(worst.max()), worst_seed=ok[int(worst.argmax())]["seed"],
+            antisymmetric_worst_deg=float(anti.max()),
+            antisymmetric_seed=ok[int(anti.argmax())]["seed"],
+            roll_error_worst_deg=float(max(abs(r["roll_err"]) for r in ok)),
+            over_1deg=[[r["seed"], round(float(w), 3)] for r, w in zip(ok, worst, strict=True)
+                       if w > 1.0],
+            over_2deg=[[r["seed"], round(float(w), 3)] for r, w in zip(ok, worst, strict=True)
+                       if w > 2.0])
+    out["refused"] = [[r["seed"], r["reason"]] for r in rows if not r["ok"]]
+    return out
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--kind", choices=["shadow", "bench", "both"], default="both")
+    p.add_argument("--seeds", default=None,
+                   help="ranges such as 0-59,1000-1059 (default: each kind's test set)")
+    p.add_argument("--noise", type=float, default=None)
+    p.add_argument("--jpeg-quality", type=int, default=None)
+    p.add_argument("--lift-gates", action="store_true")
+    p.add_argument("--jobs", type=int, default=2)
+    args = p.parse_args(argv)
+
+    import cv2
+
+    import reposekit
+
+    override = {}
+    if args.noise is not None:
+        override["noise"] = args.noise
+    if args.jpeg_quality is not None:
+        override["jpeg_quality"] = args.jpeg_quality or None
+    limits = LIFTED if args.lift_gates else None
+    kinds = ["shadow", "bench"] if args.kind == "both" else [args.kind]
+    test_sets = {"shadow": "0-59", "bench": "100-159"}
+    t0 = time.perf_counter()
+    sets = []
+    pool = Pool(args.jobs) if args.jobs > 1 else None
+    try:
+        for kind in kinds:
+            spec = args.seeds or test_sets[kind]
+            for part in spec.split(","):
+                jobs = [(kind, s, override, limits) for s in _seeds(part)]
+                rows = pool.map(_one, jobs, chunksize=2) if pool else [_one(j) for j in jobs]
+                sets.append({"kind": kind, "seeds": part.strip(), **summarize(rows)})
+    finally:
+        if pool:
+            pool.close()
+    print(json.dumps({
+        "sets": sets, "override": override, "gates_lifted": bool(args.lift_gates),
+        "seconds": round(time.perf_counter() - t0, 1), "jobs": args.jobs,
+        "versions": {"reposekit": reposekit.__version__, "numpy": np.__version__,
+                     "opencv": cv2.__version__}}, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
