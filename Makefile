@@ -26,6 +26,7 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_measure.py
+	$(BIN)/python benchmarks/scene_accuracy.py
 	$(BIN)/python benchmarks/bench_dem.py
 	$(BIN)/python benchmarks/bench_heap.py
 
