@@ -24,6 +24,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from contextlib import nullcontext
 from multiprocessing import Pool
 
 import numpy as np
@@ -49,10 +50,10 @@ def _one(job) -> dict:
     t = sc.truth
     if not m.ok:
         return {"seed": seed, "ok": False, "reason": m.error}
-    return {"seed": seed, "ok": True, "mode": m.mode,
+    return {"seed": seed, "ok": True,
             "left_err": None if m.left_deg is None else m.left_deg - t["left_deg"],
             "right_err": None if m.right_deg is None else m.right_deg - t["right_deg"],
-            "roll_err": m.roll_deg - t["roll_deg"], "base": m.base["method"]}
+            "roll_err": m.roll_deg - t["roll_deg"]}
 
 
 def summarize(rows: list[dict]) -> dict:
@@ -104,17 +105,13 @@ def main(argv=None) -> int:
     test_sets = {"shadow": "0-59", "bench": "100-159"}
     t0 = time.perf_counter()
     sets = []
-    pool = Pool(args.jobs) if args.jobs > 1 else None
-    try:
+    with Pool(args.jobs) if args.jobs > 1 else nullcontext() as pool:
         for kind in kinds:
             spec = args.seeds or test_sets[kind]
             for part in spec.split(","):
                 jobs = [(kind, s, override, limits) for s in _seeds(part)]
                 rows = pool.map(_one, jobs, chunksize=2) if pool else [_one(j) for j in jobs]
                 sets.append({"kind": kind, "seeds": part.strip(), **summarize(rows)})
-    finally:
-        if pool:
-            pool.close()
     print(json.dumps({
         "sets": sets, "override": override, "gates_lifted": bool(args.lift_gates),
         "seconds": round(time.perf_counter() - t0, 1), "jobs": args.jobs,

@@ -82,15 +82,16 @@ def kill_then_resume():
     return _kill_then_resume
 
 
-def _measure_scenes(kind: str, seeds) -> list:
+def _measure_scenes(kind: str, seeds, **override) -> list:
     """``(truth, measurement)`` of the generated scenes of ``kind`` (``reposekit.synth_scenes``)
-    at ``seeds``, each measured as a photo (BGR, as OpenCV reads one)."""
+    at ``seeds``, each measured as a photo (BGR, as OpenCV reads one); ``override`` replaces
+    what a scene drew (e.g. ``noise=1.0``)."""
     from reposekit.imaging import measure
     from reposekit.synth_scenes import random_scene, scene_photo
 
     out = []
     for s in seeds:
-        sc = scene_photo(**random_scene(s, kind))
+        sc = scene_photo(**{**random_scene(s, kind), **override})
         out.append((sc.truth, measure(sc.image[:, :, ::-1])))
     return out
 

@@ -178,13 +178,12 @@ def test_no_angle_two_degrees_off_with_ok_true(results):
                    "through the gates: shadow seed 27 comes out 2.67 deg off and bench seed "
                    "102 2.02 deg, both ok; saved without JPEG both are refused, as at their "
                    "drawn noise")
-def test_a_camera_with_little_noise_gets_no_angle_two_degrees_off_with_ok_true():
+def test_a_camera_with_little_noise_gets_no_angle_two_degrees_off_with_ok_true(measure_scenes):
     bad = []
-    for seed, kind in ((27, "shadow"), (102, "bench")):
-        sc = scene_photo(**{**random_scene(seed, kind), "noise": 1.0})
-        m = measure(sc.image[:, :, ::-1])
+    for kind, seed in (("shadow", 27), ("bench", 102)):
+        ((t, m),) = measure_scenes(kind, [seed], noise=1.0)
         for s in ("left", "right"):
-            if m.ok and abs(getattr(m, f"{s}_deg") - sc.truth[f"{s}_deg"]) > 2.0:
+            if m.ok and abs(getattr(m, f"{s}_deg") - t[f"{s}_deg"]) > 2.0:
                 bad.append((kind, seed, s))
     assert not bad
 

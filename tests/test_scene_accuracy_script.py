@@ -9,9 +9,6 @@ import os
 import numpy as np
 import pytest
 
-from reposekit.imaging import measure
-from reposekit.synth_scenes import random_scene, scene_photo
-
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
@@ -46,16 +43,14 @@ def test_summary_of_known_errors(script):
     assert s["refused"] == [[4, "no heap"]]
 
 
-def test_printed_figures_are_those_of_the_scenes(script, capsys):
+def test_printed_figures_are_those_of_the_scenes(script, capsys, measure_scenes):
     assert script.main(["--kind", "shadow", "--seeds", "3-4", "--jobs", "1"]) == 0
     out = json.loads(capsys.readouterr().out)
     (s,) = out["sets"]
     errs = []
-    for seed in (3, 4):
-        sc = scene_photo(**random_scene(seed, "shadow"))
-        m = measure(sc.image[:, :, ::-1])
+    for t, m in measure_scenes("shadow", [3, 4]):
         assert m.ok
-        errs += [abs(m.left_deg - sc.truth["left_deg"]), abs(m.right_deg - sc.truth["right_deg"])]
+        errs += [abs(m.left_deg - t["left_deg"]), abs(m.right_deg - t["right_deg"])]
     assert s["measured"] == 2 and s["flank_error_worst_deg"] == pytest.approx(max(errs))
     assert s["flank_error_mean_deg"] == pytest.approx(np.mean(errs))
     assert out["versions"]["reposekit"] and out["override"] == {}
