@@ -15,8 +15,8 @@ Usage::
     python benchmarks/scene_accuracy.py --kind bench --seeds 100-159 --lift-gates
 
 ``--noise`` and ``--jpeg-quality`` (0: no JPEG) override what each scene drew;
-``--lift-gates`` lifts the scene gates (rms, standard error, weak step) to show what the
-refused scenes would have given.
+``--lift-gates`` lifts the scene gates (rms, standard error, weak step, half fitted) to show
+what the refused scenes would have given.
 """
 
 from __future__ import annotations
@@ -29,7 +29,8 @@ from multiprocessing import Pool
 
 import numpy as np
 
-LIFTED = {"max_scene_rel_rms": 1.0, "max_scene_se_deg": 99.0, "max_scene_weak_edge": 1.0}
+LIFTED = {"max_scene_rel_rms": 1.0, "max_scene_se_deg": 99.0, "max_scene_weak_edge": 1.0,
+          "min_scene_half_fitted": 0.0}
 
 
 def _seeds(text: str) -> list[int]:

@@ -173,11 +173,32 @@ def test_no_angle_two_degrees_off_with_ok_true(results):
                 assert abs(getattr(m, f"{s}_deg") - row[f"{s}_deg"]) <= 2.0, f
 
 
+def test_a_line_resting_on_half_its_flank_is_refused(measure_scenes):
+    # Shadow seed 27 with 1 gray level of sensor noise (the set draws 1.5-5): the lower
+    # half of its left flank's outline runs off the line and is left out, and the line on
+    # the upper half alone came out 2.67 deg off with ok: true. Such a line measures half
+    # a flank: the scene reading refuses it and says so, and nothing is reported 2 deg off.
+    ((t, m),) = measure_scenes("shadow", [27], noise=1.0)
+    assert not m.ok, (m.left_deg - t["left_deg"], m.right_deg - t["right_deg"])
+    assert "left flank's line rests on only 0% of the points in the lower half" in m.error
+    # With the gate lifted the same reading is the one that was 2.67 deg off.
+    from reposekit.imaging import measure
+    from reposekit.synth_scenes import random_scene, scene_photo
+
+    sc = scene_photo(**{**random_scene(27, "shadow"), "noise": 1.0})
+    lifted = measure(sc.image[:, :, ::-1], limits={"min_scene_half_fitted": 0.0})
+    assert lifted.ok and lifted.flanks["left"].fitted_share[0] < 0.05
+    assert abs(lifted.left_deg - t["left_deg"]) > 2.0
+    # On every flank the test set measures, both halves of the window carry the line.
+    assert all(min(f.fitted_share) >= 0.2 for _, r in measure_scenes("shadow", [29, 42])
+               for f in r.flanks.values())
+
+
 @pytest.mark.xfail(strict=True, reason="known defect: with less sensor noise than the test "
-                   "sets draw (1 gray level, not 1.5-5) JPEG artefacts pass a broken outline "
-                   "through the gates: shadow seed 27 comes out 2.67 deg off and bench seed "
-                   "102 2.02 deg, both ok; saved without JPEG both are refused, as at their "
-                   "drawn noise")
+                   "sets draw (1 gray level, not 1.5-5) bench seed 102's right flank, whose "
+                   "rim grains are of the table's colour, is traced 2-3 px inside the heap "
+                   "and comes out 2.02 deg off with ok: true; at its drawn noise it is 0.77 "
+                   "off, and saved without JPEG it is refused (standard error 0.83 deg)")
 def test_a_camera_with_little_noise_gets_no_angle_two_degrees_off_with_ok_true(measure_scenes):
     bad = []
     for kind, seed in (("shadow", 27), ("bench", 102)):

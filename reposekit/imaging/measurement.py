@@ -54,6 +54,9 @@ class FlankResult:
     #: Stretches of outline left out of the fit (polylines, image pixels): they departed
     #: from the line, traced on something else (a shadow's rim, a band edge).
     left_out_px: list = field(default_factory=list)
+    #: Share of the points in the lower and upper half of the fit window (by height) that
+    #: the line rests on (not left out, not the biweight's outliers).
+    fitted_share: tuple[float, float] | None = None
 
     def to_dict(self) -> dict:
         d = dict(self.__dict__)

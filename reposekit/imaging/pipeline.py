@@ -705,7 +705,9 @@ def _untraced_flanks(flanks: dict, split, r: _Reading, limits, height, px) -> li
     There a ragged outline (its scatter a large part of the heap's height, or enough to
     leave the angle uncertain by most of a degree), or one that barely stands out from
     the table and wall, means the heap was not told from them (not that the heap is
-    rough): refuse rather than report it.
+    rough): refuse rather than report it. So does a line that rests on one half of its
+    window only, the other half's outline left out as stretches off it: the angle would
+    be that of half a flank, and the straightness of the whole was not seen.
     """
     reasons = []
     for side, res in flanks.items():
@@ -723,6 +725,15 @@ def _untraced_flanks(flanks: dict, split, r: _Reading, limits, height, px) -> li
                 f"that its angle is uncertain by {res.se_deg:.2f} deg (standard error, limit "
                 f"{limits['max_scene_se_deg']:g}): the heap is too close to them in colour and "
                 "texture")
+            continue
+        half = min(res.fitted_share) if res.fitted_share else 1.0
+        if half < limits["min_scene_half_fitted"]:
+            which = "lower" if res.fitted_share[0] <= res.fitted_share[1] else "upper"
+            reasons.append(
+                f"the {side} flank's line rests on only {half:.0%} of the points in the {which} "
+                f"half of its fitted window (limit {limits['min_scene_half_fitted']:.0%}; the "
+                "rest left the line and was left out): its outline was lost there against the "
+                "table and wall, and the angle would be that of half a flank")
             continue
         if r.step is None:
             continue
@@ -776,6 +787,8 @@ def _fit_flank(fl: Flank, fit_range, o, limits, height, px, to_img, grain_px=Non
                             "stretches departing from its line by more than 1.5 grains "
                             "(traced on a shadow's rim, a band edge, or a patch of the "
                             "table's colour)")
+    halves = fl.window(lo, 0.5 * (lo + hi))[sel]
+    fitted = tuple(float(fit.inlier[h].mean()) if h.any() else 0.0 for h in (halves, ~halves))
     curv = _bend(fl, *limits["bend_range"], excluded)
     curved = bool(abs(curv["delta_deg"]) > limits["curved_deg"]
                   and abs(curv["t"]) > limits["curved_t"])
@@ -791,7 +804,7 @@ def _fit_flank(fl: Flank, fit_range, o, limits, height, px, to_img, grain_px=Non
         line_px=((float(xi[0]), float(yi[0])), (float(xi[1]), float(yi[1]))),
         curvature_deg=curv["delta_deg"], curvature_t=curv["t"], curved=curved,
         segments=segments, toe_px=(float(toe_x), float(toe_y)), bed_height_px=fl.bed_v * px,
-        left_out_px=left_out_px)
+        left_out_px=left_out_px, fitted_share=fitted)
     return res, None, warnings
 
 

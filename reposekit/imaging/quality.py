@@ -32,6 +32,7 @@ DEFAULT_LIMITS = {
     "max_scene_se_deg": 0.7,       # ... or its angle this uncertain (standard error), refuse
     "min_scene_edge_step": 3.0,    # ... its outline's step from the bands, in their noise
     "max_scene_weak_edge": 0.3,    # ... weaker than that along more of the fit: refuse
+    "min_scene_half_fitted": 0.2,  # ... its line resting on less of a window half: refuse
     "warn_left_out": 0.2,          # ... stretches left out of a flank's fit: warn above
 }
 
