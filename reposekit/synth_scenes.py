@@ -110,7 +110,7 @@ def scene_photo(*, width: int = 640, aspect: float = 4 / 3, cone_deg: float = 32
                 shadow_az_deg: float = 0.0, shadow_dark: float = 0.4,
                 shadow_soft_px: float = 2.0, grain_frac: float = 0.012, noise: float = 3.0,
                 blur: float = 0.7, jpeg_quality: int | None = 88, supersample: int = 2,
-                seed: int = 0) -> Scene:
+                box: str | None = None, seed: int = 0) -> Scene:
     """Render one bench scene with a heap of seeds (see the module notes).
 
     Parameters
@@ -141,8 +141,16 @@ def scene_photo(*, width: int = 640, aspect: float = 4 / 3, cone_deg: float = 32
     grain_frac : seed size as a fraction of the width.
     noise, blur, jpeg_quality : sensor noise (gray levels), optical blur (px), JPEG.
     supersample : rendering oversampling for anti-aliased edges.
+    box : ``"left"`` or ``"right"``: a box's wall stands on the table at the apex, on that
+        side, and the heap's half on that side is not there (a slope against a wall, as
+        a box or pumping-plate test leaves it). The wall is seen edge-on, as deep as the
+        footprint and higher than the apex; there is then no cast shadow, and the truth
+        has only the other flank's angle.
     seed : int
     """
+    if box not in (None, "left", "right"):
+        raise ValueError(f"box must be None, 'left' or 'right', not {box!r}")
+    shadow = shadow and box is None
     rng = np.random.default_rng(seed)
     W, H = int(width), int(round(width / aspect))
     ss = max(1, int(supersample))
@@ -256,7 +264,16 @@ def scene_photo(*, width: int = 640, aspect: float = 4 / 3, cone_deg: float = 32
     hi_x = ax + dist * math.cos(math.radians(right_true))
     cap = (xs_ > lo_x) & (xs_ < hi_x) & (ws_ > cen[1]) & (
         (xs_ - cen[0]) ** 2 + (ws_ - cen[1]) ** 2 > r_cap ** 2)
-    heap = coverage(heap & ~cap)
+    heap = heap & ~cap
+    if box is not None:
+        # The half beyond the wall is not there; the wall itself: edge-on, as deep as the
+        # footprint (its foot runs from the footprint's front to its back), above the apex.
+        heap &= (xs_ <= ax) if box == "right" else (xs_ >= ax)
+        t_wall = max(3.0, 0.012 * W)
+        x_in, x_out = (ax, ax + t_wall) if box == "right" else (ax - t_wall, ax)
+        wall_cov = coverage((xs_ >= x_in) & (xs_ <= x_out) & (ws_ >= -r0 * se)
+                            & (ws_ <= 1.2 * h_cone * ce + r0 * se))
+    heap = coverage(heap)
     del xs_, ws_
     seed_bgr = np.array(SEEDS[seeds][0], np.float32) * seed_gain
     mottle = _sample(_noise(rng, (H + 8, W + 8), max(0.6, grain / 3)), x, w)
@@ -268,6 +285,8 @@ def scene_photo(*, width: int = 640, aspect: float = 4 / 3, cone_deg: float = 32
     # (the visible edge stays parallel to the tangent line).
     canvas = np.clip(img, 0, 255).astype(np.uint8)
     for (x0, w0), ang, sgn in (((tlx, tlw), left_true, 1), ((trx, trw), right_true, -1)):
+        if box == ("left" if sgn > 0 else "right"):
+            continue  # (that half is not there)
         t = math.radians(ang)
         dx, dw = sgn * math.cos(t), math.sin(t)
         n_in = (sgn * math.sin(t), -math.cos(t))  # into the heap
@@ -284,6 +303,9 @@ def scene_photo(*, width: int = 640, aspect: float = 4 / 3, cone_deg: float = 32
                         float(rng.uniform(0, 180)), 0, 360,
                         tuple(float(c) for c in np.clip(tone, 0, 255)), -1, cv2.LINE_AA, 4)
     img = canvas.astype(np.float32)
+    if box is not None:  # a gray board, lit like the rest
+        img = mix(img, (105.0 * light)[..., None] * np.array([1.0, 1.0, 1.02], np.float32),
+                  wall_cov)
     if blur > 0.2:
         img = cv2.GaussianBlur(img, (0, 0), blur)
     img += rng.standard_normal(img.shape, dtype=np.float32) * noise
@@ -303,8 +325,12 @@ def scene_photo(*, width: int = 640, aspect: float = 4 / 3, cone_deg: float = 32
         "table_back_px": [list(map(float, to_img(u, w_back))) for u in (-W, W)],
         "table_front_px": [list(map(float, to_img(u, w_front))) for u in (-W, W)],
         "shadow": shadow_info, "table": table, "seeds": seeds, "below": below,
-        "width": W, "height": H, "grain_px": grain, "seed": seed,
+        "width": W, "height": H, "grain_px": grain, "seed": seed, "box": box,
     }
+    if box is not None:
+        truth[f"{box}_deg"] = None
+        truth["box_px"] = [list(map(float, to_img(x, w))) for x, w in (
+            (x_in, -r0 * se), (x_out, 1.2 * h_cone * ce + r0 * se))]
     return Scene(image, jpeg, truth)
 
 

@@ -117,6 +117,9 @@ class FlankSplit:
     u_min: float
     u_max: float
     notes: list = field(default_factory=list)
+    #: Height of a wall's top standing above the heap, the single flank rising to its
+    #: face (None when the outline's top is the heap's).
+    wall_top_v: float | None = None
 
 
 def smooth_profile(v: np.ndarray, width: int) -> np.ndarray:
@@ -147,7 +150,32 @@ def _bed_level(d: np.ndarray, vs: np.ndarray, apex_v: float, outer: float = 0.8
     return float(np.median(vo)), bool(flat)
 
 
-def _side(side: str, u, v, vs, apex_u, apex_v, at_border) -> tuple[Flank | None, str]:
+def _wall_foot(d: np.ndarray, vs: np.ndarray, top: float) -> int:
+    """Index where a near-vertical drop from the top ends, walking out (0: none).
+
+    A drop of a tenth of the height within a run of 3 % of it is steeper than 73 deg: a
+    wall's face, not a slope of grains (and more than a grain's bump). ``d`` is the
+    distance from the top, increasing; ``vs`` the smoothed profile.
+    """
+    run, drop = 0.03 * top, 0.1 * top
+    ahead = np.searchsorted(d, d + run)           # first sample a run further out
+    ahead = np.minimum(ahead, d.size - 1)
+    steep = (vs - vs[ahead]) >= drop
+    first = np.flatnonzero(steep)
+    # The face falls from the wall's top (within a tenth of it: its corner is rounded by
+    # the outline's smoothing); a side that first falls as a slope has no wall's top.
+    if first.size == 0 or vs[first[0]] < 0.9 * top or np.any(vs[:first[0]] < 0.8 * top):
+        return 0
+    # (follow the face down to where the profile stops falling steeply)
+    j = int(first[0])
+    while j < d.size - 1 and steep[j]:
+        j += 1
+    j = int(ahead[j - 1]) if j > 0 else j
+    return j if vs[j] >= 0.3 * top else 0   # (a wall falling to the table: not a foot)
+
+
+def _side(side: str, u, v, vs, apex_u, apex_v, at_border, wall_top: bool = False
+          ) -> tuple[Flank | None, str]:
     if side == "left":
         sel = u <= apex_u
         order = np.argsort(-u[sel])
@@ -158,6 +186,13 @@ def _side(side: str, u, v, vs, apex_u, apex_v, at_border) -> tuple[Flank | None,
     if us.size < 3:
         return None, "wall"
     d = np.abs(us - apex_u)
+    # With ``wall_top`` (the other side is a wall) the top may be the wall's, standing
+    # above the heap: this side then first drops down the wall's face, and the flank
+    # begins at its foot, the heap's top against it.
+    foot = _wall_foot(d, vss, apex_v) if wall_top else 0
+    if foot:
+        us, vv, vss, d = us[foot:], vv[foot:], vss[foot:], d[foot:]
+        apex_v = float(vss[0])
     # A free flank falls below half the heap height; a side that never does ends at a
     # wall, or at the frame when it stops at the image border.
     half = np.flatnonzero(vss < 0.5 * apex_v)
@@ -250,6 +285,13 @@ def find_flanks(u: np.ndarray, v: np.ndarray, *, flanks: str = "auto",
     apex_u = float(np.median(u[top]))
     left, l_kind = _side("left", u, v, vs, apex_u, vmax, border_left)
     right, r_kind = _side("right", u, v, vs, apex_u, vmax, border_right)
+    # One flank beside a wall (asked for by name, or the other side is one): the outline's
+    # top may be the wall's (a box's), standing above the heap. (A peak with flanks on
+    # both sides is the heap's own, however sharp.)
+    if flanks == "left" or (flanks == "auto" and l_kind == "flank" and r_kind == "wall"):
+        left, l_kind = _side("left", u, v, vs, apex_u, vmax, border_left, wall_top=True)
+    elif flanks == "right" or (flanks == "auto" and r_kind == "flank" and l_kind == "wall"):
+        right, r_kind = _side("right", u, v, vs, apex_u, vmax, border_right, wall_top=True)
     sides = {"left": l_kind, "right": r_kind}
     notes = []
     if flanks in ("left", "right"):
@@ -281,8 +323,16 @@ def find_flanks(u: np.ndarray, v: np.ndarray, *, flanks: str = "auto",
             if mode != "both":
                 wall_side = "right" if mode == "left" else "left"
                 notes.append(f"single slope against a wall on the {wall_side}")
+    wall_top = None
+    if mode != "both":
+        # The heap's top is the measured flank's (below a wall's top standing above it).
+        fl = left if mode == "left" else right
+        if fl.apex_v < vmax:
+            notes.append(f"the outline's top is a wall's standing above the heap: the {mode} "
+                         f"flank rises to {fl.apex_v / vmax:.0%} of its height, against it")
+            wall_top, apex_u, vmax = vmax, float(fl.u[0]), float(fl.apex_v)
     return FlankSplit(apex_u, vmax, left, right, sides, mode, float(u.min()), float(u.max()),
-                      notes)
+                      notes, wall_top)
 
 
 def _why(side: str, kind: str) -> str:

@@ -491,20 +491,30 @@ def _read_scene(color, edges, roll_ref, o, limits, px) -> _Reading:
     pu, pv = probe.to_base(x, y)
     n_end = max(2, int(0.05 * x.size))
     order = np.argsort(pu)
-    v_end = 0.5 * (pv[order[:n_end]].min() + pv[order[-n_end:]].min())
-    ox, oy = probe.to_image(0.0, v_end)
-    base0 = BaseLine(float(ox), float(oy), roll_ref, "level edges")
-    u, v = base0.to_base(x, y)
+    ends = {"left": pv[order[:n_end]].min(), "right": pv[order[-n_end:]].min()}
     border_left = bool(x.min() <= 0)
     border_right = bool(x.max() >= color.shape[1] - 1)
-    split = find_flanks(u, v, flanks=o["flanks"], border_left=border_left,
-                        border_right=border_right)
-    if o["flanks"] == "auto" and split.mode != "both":
+
+    def split_on(v_end, flanks):
+        ox, oy = probe.to_image(0.0, v_end)
+        base = BaseLine(float(ox), float(oy), roll_ref, "level edges")
+        u, v = base.to_base(x, y)
+        return base, u, v, find_flanks(u, v, flanks=flanks, border_left=border_left,
+                                       border_right=border_right)
+
+    # (a flank asked for by name stands against a wall on the other side, whose end is
+    # not on the table)
+    base0, u, v, split = split_on(ends.get(o["flanks"], 0.5 * (ends["left"] + ends["right"])),
+                                  o["flanks"])
+    if o["flanks"] == "auto" and split.mode != "both" and split.wall_top_v is not None:
+        # A wall standing above the heap, the flank rising to its face (a box's): one slope
+        # against it, on the table where that flank ends.
+        base0, u, v, split = split_on(ends[split.mode], split.mode)
+    elif o["flanks"] == "auto" and split.mode != "both":
         # A heap standing free on the table has two flanks; a side ending high is an
-        # outline broken where the heap was not told from the table (a box's wall
-        # stands out from the bands too: ask for its one flank by name). Read it as two
-        # flanks, for the gates below to judge the broken one; refuse where even that
-        # finds none.
+        # outline broken where the heap was not told from the table (a wall standing
+        # above the heap is seen as such, above). Read it as two flanks, for the gates
+        # below to judge the broken one; refuse where even that finds none.
         wall = "left" if split.mode == "right" else "right"
         try:
             split = find_flanks(u, v, flanks="both", border_left=border_left,
@@ -636,7 +646,8 @@ def _finish(m: Measurement, r: _Reading, o, limits, px, x_off, y_off) -> None:
     ax, ay = to_img(split.apex_u, split.apex_v)
     m.apex_px = (float(ax), float(ay))
     m.roll_deg = float(base.roll_deg)
-    ends = [getattr(split, s).toe_u for s in ("left", "right") if getattr(split, s)]
+    # (from toe to toe, or to the wall, on the level edges; under the whole heap otherwise)
+    ends = toes if split.mode == "both" else [toes[0], wall_u]
     lo_u, hi_u = (min(ends), max(ends)) if r.roll_source == "level edges" else (
         split.u_min, split.u_max)
     bx, by = to_img(np.array([lo_u, hi_u]), np.zeros(2))
