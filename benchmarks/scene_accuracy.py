@@ -13,10 +13,13 @@ Usage::
     python benchmarks/scene_accuracy.py --kind bench --seeds 1100-1159,3100-3159
     python benchmarks/scene_accuracy.py --kind shadow --seeds 0-59 --noise 1.0
     python benchmarks/scene_accuracy.py --kind bench --seeds 100-159 --lift-gates
+    python benchmarks/scene_accuracy.py --kind bench --box alternate --flanks named
 
 ``--noise`` and ``--jpeg-quality`` (0: no JPEG) override what each scene drew;
 ``--lift-gates`` lifts the scene gates (rms, standard error, weak step, half fitted) to show
-what the refused scenes would have given.
+what the refused scenes would have given. ``--box`` stands a box's wall at each heap's top
+(``scene_photo(box=...)``); ``--flanks named`` then asks for the one flank by name, and
+``spurious_flank`` lists any flank measured where the box stands.
 """
 
 from __future__ import annotations
@@ -45,38 +48,54 @@ def _one(job) -> dict:
     from reposekit.imaging import measure
     from reposekit.synth_scenes import random_scene, scene_photo
 
-    kind, seed, override, limits = job
-    sc = scene_photo(**{**random_scene(seed, kind), **override})
-    m = measure(sc.image[:, :, ::-1], limits=limits)
+    kind, seed, override, limits, box, flanks = job
+    if box == "alternate":
+        box = "right" if seed % 2 == 0 else "left"
+    sc = scene_photo(**{**random_scene(seed, kind), **override, "box": box})
+    if flanks == "named":
+        flanks = "auto" if box is None else ("left" if box == "right" else "right")
+    m = measure(sc.image[:, :, ::-1], limits=limits, flanks=flanks)
     t = sc.truth
     if not m.ok:
         return {"seed": seed, "ok": False, "reason": m.error}
-    return {"seed": seed, "ok": True,
-            "left_err": None if m.left_deg is None else m.left_deg - t["left_deg"],
-            "right_err": None if m.right_deg is None else m.right_deg - t["right_deg"],
-            "roll_err": m.roll_deg - t["roll_deg"]}
+    out = {"seed": seed, "ok": True, "roll_err": m.roll_deg - t["roll_deg"], "spurious": []}
+    for side in ("left", "right"):
+        got = getattr(m, f"{side}_deg")
+        out[f"{side}_err"] = None if got is None or t[f"{side}_deg"] is None else (
+            got - t[f"{side}_deg"])
+        if got is not None and t[f"{side}_deg"] is None:
+            out["spurious"].append(side)   # a flank where the box stands
+    return out
 
 
 def summarize(rows: list[dict]) -> dict:
-    """Figures of one set of per-scene results (see the module notes)."""
-    ok = [r for r in rows if r["ok"] and r["left_err"] is not None
-          and r["right_err"] is not None]
+    """Figures of one set of per-scene results (see the module notes).
+
+    Every flank measured counts (one of a slope against a box's wall too); the
+    antisymmetric part only where both were measured.
+    """
+    ok = [r for r in rows if r["ok"] and (r["left_err"] is not None
+                                          or r["right_err"] is not None)]
     out = {"scenes": len(rows), "measured": sum(r["ok"] for r in rows)}
     out["measured_share"] = out["measured"] / max(len(rows), 1)
     if ok:
-        e = np.array([(r["left_err"], r["right_err"]) for r in ok])
-        anti = np.abs(e[:, 0] - e[:, 1]) / 2
-        worst = np.abs(e).max(axis=1)
+        errs = [[abs(e) for e in (r["left_err"], r["right_err"]) if e is not None] for r in ok]
+        worst = np.array([max(e) for e in errs])
         out.update(
-            flank_error_mean_deg=float(np.abs(e).mean()),
+            flank_error_mean_deg=float(np.mean([v for e in errs for v in e])),
             flank_error_worst_deg=float(worst.max()), worst_seed=ok[int(worst.argmax())]["seed"],
-            antisymmetric_worst_deg=float(anti.max()),
-            antisymmetric_seed=ok[int(anti.argmax())]["seed"],
             roll_error_worst_deg=float(max(abs(r["roll_err"]) for r in ok)),
             over_1deg=[[r["seed"], round(float(w), 3)] for r, w in zip(ok, worst, strict=True)
                        if w > 1.0],
             over_2deg=[[r["seed"], round(float(w), 3)] for r, w in zip(ok, worst, strict=True)
                        if w > 2.0])
+        two = [r for r in ok if r["left_err"] is not None and r["right_err"] is not None]
+        if two:
+            anti = np.array([abs(r["left_err"] - r["right_err"]) / 2 for r in two])
+            out.update(antisymmetric_worst_deg=float(anti.max()),
+                       antisymmetric_seed=two[int(anti.argmax())]["seed"])
+    out["spurious_flank"] = [[r["seed"], side] for r in rows if r["ok"]
+                             for side in r.get("spurious", [])]
     out["refused"] = [[r["seed"], r["reason"]] for r in rows if not r["ok"]]
     return out
 
@@ -89,6 +108,10 @@ def main(argv=None) -> int:
     p.add_argument("--noise", type=float, default=None)
     p.add_argument("--jpeg-quality", type=int, default=None)
     p.add_argument("--lift-gates", action="store_true")
+    p.add_argument("--box", choices=["left", "right", "alternate"], default=None,
+                   help="a box's wall at the heap's top on that side (alternate: by seed)")
+    p.add_argument("--flanks", choices=["auto", "named"], default="auto",
+                   help="named: ask for the flank away from the box by name")
     p.add_argument("--jobs", type=int, default=2)
     args = p.parse_args(argv)
 
@@ -110,11 +133,13 @@ def main(argv=None) -> int:
         for kind in kinds:
             spec = args.seeds or test_sets[kind]
             for part in spec.split(","):
-                jobs = [(kind, s, override, limits) for s in _seeds(part)]
+                jobs = [(kind, s, override, limits, args.box, args.flanks)
+                        for s in _seeds(part)]
                 rows = pool.map(_one, jobs, chunksize=2) if pool else [_one(j) for j in jobs]
                 sets.append({"kind": kind, "seeds": part.strip(), **summarize(rows)})
     print(json.dumps({
         "sets": sets, "override": override, "gates_lifted": bool(args.lift_gates),
+        "box": args.box, "flanks": args.flanks,
         "seconds": round(time.perf_counter() - t0, 1), "jobs": args.jobs,
         "versions": {"reposekit": reposekit.__version__, "numpy": np.__version__,
                      "opencv": cv2.__version__}}, indent=1))

@@ -54,3 +54,37 @@ def test_printed_figures_are_those_of_the_scenes(script, capsys, measure_scenes)
     assert s["measured"] == 2 and s["flank_error_worst_deg"] == pytest.approx(max(errs))
     assert s["flank_error_mean_deg"] == pytest.approx(np.mean(errs))
     assert out["versions"]["reposekit"] and out["override"] == {}
+
+
+def test_summary_counts_a_single_flank_and_a_spurious_one(script):
+    # A slope against a box's wall has one flank: its error counts, it has no
+    # antisymmetric part; a flank measured where the box stands is listed.
+    rows = [{"seed": 5, "ok": True, "left_err": 0.3, "right_err": None, "roll_err": 0.0,
+             "spurious": []},
+            {"seed": 6, "ok": True, "left_err": None, "right_err": -0.9, "roll_err": 0.02,
+             "spurious": ["left"]},
+            {"seed": 7, "ok": True, "left_err": 0.2, "right_err": -0.4, "roll_err": 0.0}]
+    s = script.summarize(rows)
+    assert s["flank_error_mean_deg"] == pytest.approx(np.mean([0.3, 0.9, 0.2, 0.4]))
+    assert (s["flank_error_worst_deg"], s["worst_seed"]) == (pytest.approx(0.9), 6)
+    assert (s["antisymmetric_worst_deg"], s["antisymmetric_seed"]) == (pytest.approx(0.3), 7)
+    assert s["spurious_flank"] == [[6, "left"]]
+
+
+def test_box_scenes_with_the_flank_named(script, capsys):
+    from reposekit.imaging import measure
+    from reposekit.synth_scenes import random_scene, scene_photo
+
+    assert script.main(["--kind", "bench", "--seeds", "100-101", "--box", "alternate",
+                        "--flanks", "named", "--jobs", "1"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    (s,) = out["sets"]
+    errs = []
+    for seed, box, flank in ((100, "right", "left"), (101, "left", "right")):
+        sc = scene_photo(**{**random_scene(seed, "bench"), "box": box})
+        m = measure(sc.image[:, :, ::-1], flanks=flank)
+        assert m.ok and m.mode == flank
+        errs.append(abs(getattr(m, f"{flank}_deg") - sc.truth[f"{flank}_deg"]))
+    assert s["measured"] == 2 and s["flank_error_worst_deg"] == pytest.approx(max(errs))
+    assert "antisymmetric_worst_deg" not in s and s["spurious_flank"] == []
+    assert (out["box"], out["flanks"]) == ("alternate", "named")

@@ -186,9 +186,9 @@ def _side(side: str, u, v, vs, apex_u, apex_v, at_border, wall_top: bool = False
     if us.size < 3:
         return None, "wall"
     d = np.abs(us - apex_u)
-    # With ``wall_top`` (the other side is a wall) the top may be the wall's, standing
-    # above the heap: this side then first drops down the wall's face, and the flank
-    # begins at its foot, the heap's top against it.
+    # With ``wall_top`` (this flank asked for by name, or the other side a wall) the top
+    # may be the wall's, standing above the heap: this side then first drops down the
+    # wall's face, and the flank begins at its foot, the heap's top against it.
     foot = _wall_foot(d, vss, apex_v) if wall_top else 0
     if foot:
         us, vv, vss, d = us[foot:], vv[foot:], vss[foot:], d[foot:]
