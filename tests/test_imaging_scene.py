@@ -182,14 +182,11 @@ def test_a_line_resting_on_half_its_flank_is_refused(measure_scenes):
     assert not m.ok, (m.left_deg - t["left_deg"], m.right_deg - t["right_deg"])
     assert "left flank's line rests on only 0% of the points in the lower half" in m.error
     # With the gate lifted the same reading is the one that was 2.67 deg off.
-    from reposekit.imaging import measure
-    from reposekit.synth_scenes import random_scene, scene_photo
-
     sc = scene_photo(**{**random_scene(27, "shadow"), "noise": 1.0})
     lifted = measure(sc.image[:, :, ::-1], limits={"min_scene_half_fitted": 0.0})
     assert lifted.ok and lifted.flanks["left"].fitted_share[0] < 0.05
     assert abs(lifted.left_deg - t["left_deg"]) > 2.0
-    # On every flank the test set measures, both halves of the window carry the line.
+    # On flanks of the test set measured at their drawn noise, both halves carry the line.
     assert all(min(f.fitted_share) >= 0.2 for _, r in measure_scenes("shadow", [29, 42])
                for f in r.flanks.values())
 

@@ -170,7 +170,7 @@ def _wall_foot(d: np.ndarray, vs: np.ndarray, top: float) -> int:
     j = int(first[0])
     while j < d.size - 1 and steep[j]:
         j += 1
-    j = int(ahead[j - 1]) if j > 0 else j
+    j = int(ahead[j - 1])
     return j if vs[j] >= 0.3 * top else 0   # (a wall falling to the table: not a foot)
 
 
@@ -283,14 +283,16 @@ def find_flanks(u: np.ndarray, v: np.ndarray, *, flanks: str = "auto",
     # Apex: middle of the plateau within 2 % of the top (a rounded or flat top).
     top = np.flatnonzero(vs >= vmax - 0.02 * vmax)
     apex_u = float(np.median(u[top]))
-    left, l_kind = _side("left", u, v, vs, apex_u, vmax, border_left)
-    right, r_kind = _side("right", u, v, vs, apex_u, vmax, border_right)
     # One flank beside a wall (asked for by name, or the other side is one): the outline's
     # top may be the wall's (a box's), standing above the heap. (A peak with flanks on
     # both sides is the heap's own, however sharp.)
-    if flanks == "left" or (flanks == "auto" and l_kind == "flank" and r_kind == "wall"):
+    left, l_kind = _side("left", u, v, vs, apex_u, vmax, border_left,
+                         wall_top=flanks == "left")
+    right, r_kind = _side("right", u, v, vs, apex_u, vmax, border_right,
+                          wall_top=flanks == "right")
+    if flanks == "auto" and l_kind == "flank" and r_kind == "wall":
         left, l_kind = _side("left", u, v, vs, apex_u, vmax, border_left, wall_top=True)
-    elif flanks == "right" or (flanks == "auto" and r_kind == "flank" and l_kind == "wall"):
+    elif flanks == "auto" and r_kind == "flank" and l_kind == "wall":
         right, r_kind = _side("right", u, v, vs, apex_u, vmax, border_right, wall_top=True)
     sides = {"left": l_kind, "right": r_kind}
     notes = []
