@@ -20,6 +20,7 @@ import pytest
 from reposekit.imaging import measure, measure_image
 from reposekit.imaging.overlay import draw_overlay
 from reposekit.imaging.perspective import cone_angle_from_silhouette
+from reposekit.imaging.scene import level_edges
 from reposekit.synth import read_truth
 from reposekit.synth_scenes import random_scene, scene_photo
 
@@ -216,6 +217,32 @@ def test_roll_comes_from_the_table_edges_not_a_checked_cloth(results):
             assert abs(m.roll_deg - t["roll_deg"]) < 0.2, (t["seed"], m.roll_deg, t["roll_deg"])
             checked += t["below"] == "check cloth"
     assert checked >= 8
+
+
+def test_the_top_and_the_bottom_of_a_face_are_not_paired_across_the_picture(measure_scenes):
+    # Bench seed 1190 (an unseen draw): in the left margin the strongest step is the foot of
+    # the table's front face, in the right margin its top; paired, they read a roll of -1.5
+    # deg (the truth +0.8) and the flanks came out -2.1 and +1.9 deg off with ok: true. Each
+    # margin sees its step tilted 0.8-0.9 deg: the pair's tilt is not theirs.
+    ((t, m),) = measure_scenes("bench", [1190])
+    assert m.ok and abs(m.roll_deg - t["roll_deg"]) < 0.1, (m.roll_deg, t["roll_deg"])
+    for s in ("left", "right"):
+        assert abs(getattr(m, f"{s}_deg") - t[f"{s}_deg"]) < 1.0, s
+    sc = scene_photo(**random_scene(1190, "bench"))
+    rolls = [e.roll_deg for e in level_edges(sc.image[:, :, ::-1].copy())]
+    assert rolls and all(abs(r - t["roll_deg"]) < 0.2 for r in rolls), rolls
+
+
+def test_a_flank_bent_by_an_outline_lost_on_part_of_it_is_refused(measure_scenes):
+    # Bench seeds 1240 and 2112 (unseen draws): part of the right flank's outline is traced
+    # on the table beside it (a shadow's rim), so its halves differ by 12-14 deg, and the
+    # line through the whole came out 2.2-2.5 deg off with ok: true (a warning said curved).
+    for (t, m), seed in zip(measure_scenes("bench", [1240, 2112]), (1240, 2112), strict=True):
+        assert not m.ok and "right flank's outline bends by" in m.error, (seed, m.error)
+        sc = scene_photo(**random_scene(seed, "bench"))
+        lifted = measure(sc.image[:, :, ::-1], limits={"max_scene_bend_deg": 90.0})
+        assert lifted.ok and lifted.flanks["right"].curved, seed
+        assert abs(lifted.right_deg - t["right_deg"]) > 2.0, seed
 
 
 def test_the_heap_is_found_on_the_table_not_at_its_front_edge(results):

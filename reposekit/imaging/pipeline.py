@@ -718,7 +718,9 @@ def _untraced_flanks(flanks: dict, split, r: _Reading, limits, height, px) -> li
     the table and wall, means the heap was not told from them (not that the heap is
     rough): refuse rather than report it. So does a line that rests on one half of its
     window only, the other half's outline left out as stretches off it: the angle would
-    be that of half a flank, and the straightness of the whole was not seen.
+    be that of half a flank, and the straightness of the whole was not seen; and one whose
+    halves differ by over 10 deg in angle, well beyond their standard errors (a heap's
+    own bend is a few degrees; such a bend is a stretch of outline traced on something else).
     """
     reasons = []
     for side, res in flanks.items():
@@ -745,6 +747,16 @@ def _untraced_flanks(flanks: dict, split, r: _Reading, limits, height, px) -> li
                 f"half of its fitted window (limit {limits['min_scene_half_fitted']:.0%}; the "
                 "rest left the line and was left out): its outline was lost there against the "
                 "table and wall, and the angle would be that of half a flank")
+            continue
+        bend = res.curvature_deg
+        if (np.isfinite(bend) and abs(bend) > limits["max_scene_bend_deg"]
+                and abs(res.curvature_t) > limits["max_scene_bend_t"]):
+            reasons.append(
+                f"the {side} flank's outline bends by {bend:+.1f} deg between its lower and "
+                f"upper half ({abs(res.curvature_t):.0f} standard errors; limit "
+                f"{limits['max_scene_bend_deg']:g} deg): traced against the table and wall, "
+                "such a bend is the outline lost on part of the flank (a shadow's rim, a patch "
+                "of the table's colour), and a straight line through it would be degrees off")
             continue
         if r.step is None:
             continue

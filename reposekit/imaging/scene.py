@@ -157,7 +157,10 @@ def level_edges(img: np.ndarray, max_roll_deg: float = 10.0) -> list[LevelEdge]:
             cos = float(np.dot(vl, vr) / (nl * nr + 1e-9))
             if cos < 0.9 or max(nl, nr) > 2.5 * min(nl, nr):
                 continue
-            if max(abs(tl - roll), abs(tr - roll)) > 3.0:
+            # Each strip sees its step's own tilt; their mean is precise (within 1.3 deg of
+            # the pair's tilt for true level edges): a pair tilted otherwise joins two
+            # different steps (a face's top in one strip and its bottom in the other).
+            if max(abs(tl - roll), abs(tr - roll)) > 3.0 or abs(0.5 * (tl + tr) - roll) > 1.5:
                 continue
             cands.append((abs(np.log(nl / nr)) + (1 - cos), i, j, roll, float(min(nl, nr))))
     # A step that pairs about equally well with two steps of the other strip that repeat
