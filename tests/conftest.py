@@ -10,6 +10,14 @@ REPO = Path(__file__).resolve().parents[1]
 SHARED = REPO.parent / "shared"
 
 
+def pytest_collection_modifyitems(session, config, items):
+    """Files holding slow tests first: spread over cores (``make test`` runs pytest-xdist a
+    file per worker at a time), the long ones start at once and the short ones fill in
+    around them, instead of a long file starting last and running alone."""
+    slow = {item.path for item in items if item.get_closest_marker("slow")}
+    items.sort(key=lambda item: item.path not in slow)  # (stable: each file keeps its order)
+
+
 @pytest.fixture(scope="session")
 def repo_dir() -> Path:
     return REPO

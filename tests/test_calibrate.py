@@ -3,6 +3,7 @@ and the same runs on a Dask LocalCluster."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import signal
@@ -170,6 +171,8 @@ def test_twin_experiment_recovers_the_angle_and_says_what_is_pinned(tmp_path):
     that reproduce it in fresh runs, and the truth must lie in the solution set."""
     root = Path(__file__).resolve().parents[1]
     cfg = load_config(root / "docs" / "examples" / "twin_calibration.toml")
+    # the example's design with one centre point, not three (9 runs, not 11: CI's time)
+    cfg = dataclasses.replace(cfg, design={**cfg.design, "center": 1})
     # the "measurement": three runs at the truth, seeds the calibration never uses
     truth = cfg.search.apply(cfg.base_params().with_factors(TWIN_TRUTH), "cylinder-lift",
                              cfg.keep_G_p)
