@@ -161,3 +161,27 @@ def test_a_table_of_the_walls_colour_seen_from_just_above_is_read_on_its_one_edg
     assert any("one level edge across the picture" in w for w in m.warnings)
     assert m.base["method"] == "toes on level edges"
     assert abs(m.left_deg - t["left_deg"]) < 0.5 and abs(m.right_deg - t["right_deg"]) < 0.5
+
+
+def test_a_flank_whose_outline_was_lost_near_the_apex_is_refused(measure_scenes):
+    # Shadow seed 1379 (an unseen draw): near the apex the left flank's outline ran up into
+    # the wall, and more than half of the upper half of its window was left out of the fit;
+    # the line through what remained came out 4.2 deg off with ok: true. Of 1990 flanks
+    # measured in 1170 generated scenes no other keeps less than half of that half.
+    ((t, m),) = measure_scenes("shadow", [1379])
+    assert not m.ok and "upper half of its fitted window" in m.error, m.error
+    sc = scene_photo(**random_scene(1379, "shadow"))
+    lifted = measure(sc.image[:, :, ::-1], limits={"min_scene_upper_fitted": 0.0})
+    assert lifted.ok and lifted.flanks["left"].fitted_share[1] < 0.5
+    assert abs(lifted.left_deg - t["left_deg"]) > 2.0
+
+
+@pytest.mark.xfail(strict=True, reason="known defect: shadow seed 1302 (an unseen draw; pine "
+                   "and soy, the camera 7 deg above the table): the lower part of the left "
+                   "flank's outline is lost against the table, the toe is placed high (the toe "
+                   "line tilts 3.6 deg, which only warns) and the flank comes out 2.9 deg off "
+                   "with ok: true; its fitted shares (0.44 lower, 1.0 upper) are those of flanks "
+                   "measured within 0.2 deg")
+def test_an_unseen_shadow_scene_gets_no_angle_two_degrees_off_with_ok_true(measure_scenes):
+    ((t, m),) = measure_scenes("shadow", [1302])
+    assert not m.ok or abs(m.left_deg - t["left_deg"]) <= 2.0

@@ -718,7 +718,8 @@ def _untraced_flanks(flanks: dict, split, r: _Reading, limits, height, px) -> li
     the table and wall, means the heap was not told from them (not that the heap is
     rough): refuse rather than report it. So does a line that rests on one half of its
     window only, the other half's outline left out as stretches off it: the angle would
-    be that of half a flank, and the straightness of the whole was not seen; and one whose
+    be that of half a flank, and the straightness of the whole was not seen (near the
+    apex, half of the upper half must hold); and one whose
     halves differ by over 10 deg in angle, well beyond their standard errors (a heap's
     own bend is a few degrees; such a bend is a stretch of outline traced on something else).
     """
@@ -747,6 +748,17 @@ def _untraced_flanks(flanks: dict, split, r: _Reading, limits, height, px) -> li
                 f"half of its fitted window (limit {limits['min_scene_half_fitted']:.0%}; the "
                 "rest left the line and was left out): its outline was lost there against the "
                 "table and wall, and the angle would be that of half a flank")
+            continue
+        # Near the toe, stretches of outline are often left out (a shadow's rim, grains of the
+        # table's colour) and the line still holds; near the apex that is rare, and where
+        # half of it is gone the outline was lost there.
+        upper = res.fitted_share[1] if res.fitted_share else 1.0
+        if upper < limits["min_scene_upper_fitted"]:
+            reasons.append(
+                f"the {side} flank's line rests on only {upper:.0%} of the points in the upper "
+                f"half of its fitted window (limit {limits['min_scene_upper_fitted']:.0%}; the "
+                "rest left the line and was left out): its outline was lost near the apex "
+                "against the table and wall")
             continue
         bend = res.curvature_deg
         if (np.isfinite(bend) and abs(bend) > limits["max_scene_bend_deg"]

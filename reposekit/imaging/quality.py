@@ -33,6 +33,7 @@ DEFAULT_LIMITS = {
     "min_scene_edge_step": 3.0,    # ... its outline's step from the bands, in their noise
     "max_scene_weak_edge": 0.3,    # ... weaker than that along more of the fit: refuse
     "min_scene_half_fitted": 0.2,  # ... its line resting on less of a window half: refuse
+    "min_scene_upper_fitted": 0.5,  # ... or on less of the upper half (near the apex): refuse
     "max_scene_bend_deg": 10.0,    # ... its halves this far apart in angle ...
     "max_scene_bend_t": 8.0,       # ... and by this many standard errors: refuse
     "warn_left_out": 0.2,          # ... stretches left out of a flank's fit: warn above
