@@ -237,10 +237,15 @@ def test_a_flank_bent_by_an_outline_lost_on_part_of_it_is_refused(measure_scenes
     # Bench seeds 1240 and 2112 (unseen draws): part of the right flank's outline is traced
     # on the table beside it (a shadow's rim), so its halves differ by 12-14 deg, and the
     # line through the whole came out 2.2-2.5 deg off with ok: true (a warning said curved).
+    # (2112's outline is also lost near the apex, which refuses it first: that gate is lifted
+    # here to see this one.)
+    upper_lifted = {"min_scene_upper_fitted": 0.0}
     for (t, m), seed in zip(measure_scenes("bench", [1240, 2112]), (1240, 2112), strict=True):
-        assert not m.ok and "right flank's outline bends by" in m.error, (seed, m.error)
+        assert not m.ok, seed
         sc = scene_photo(**random_scene(seed, "bench"))
-        lifted = measure(sc.image[:, :, ::-1], limits={"max_scene_bend_deg": 90.0})
+        bend = measure(sc.image[:, :, ::-1], limits=upper_lifted)
+        assert not bend.ok and "right flank's outline bends by" in bend.error, (seed, bend.error)
+        lifted = measure(sc.image[:, :, ::-1], limits={**upper_lifted, "max_scene_bend_deg": 90.0})
         assert lifted.ok and lifted.flanks["right"].curved, seed
         assert abs(lifted.right_deg - t["right_deg"]) > 2.0, seed
 
