@@ -11,11 +11,17 @@ SHARED = REPO.parent / "shared"
 
 
 def pytest_collection_modifyitems(session, config, items):
-    """Files holding slow tests first: spread over cores (``make test`` runs pytest-xdist a
-    file per worker at a time), the long ones start at once and the short ones fill in
-    around them, instead of a long file starting last and running alone."""
-    slow = {item.path for item in items if item.get_closest_marker("slow")}
-    items.sort(key=lambda item: item.path not in slow)  # (stable: each file keeps its order)
+    """The longest files first. ``make test`` runs pytest-xdist a file per worker at a time,
+    in this order (``--no-loadscope-reorder``): the long ones start at once and the short
+    ones fill in around them, instead of a long file starting last and running alone. A
+    file's cost is the sum of its slow tests': ``slow(cost_s=...)`` (CPU seconds on a CI
+    machine, a scheduling hint only), 30 for a plain ``slow``."""
+    cost: dict = {}
+    for item in items:
+        mark = item.get_closest_marker("slow")
+        c = 0.0 if mark is None else float(mark.kwargs.get("cost_s", 30.0))
+        cost[item.path] = cost.get(item.path, 0.0) + c
+    items.sort(key=lambda item: -cost[item.path])  # (stable: each file keeps its order)
 
 
 @pytest.fixture(scope="session")

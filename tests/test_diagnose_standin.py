@@ -172,7 +172,7 @@ HIDDEN = ["cohesion", "rolling-epsd", "rolling-cdt", "rolling-epsd2", "rolling-e
 DRAWS = 6
 
 
-@pytest.mark.slow
+@pytest.mark.slow(cost_s=160)
 def test_hidden_mechanism_is_named_and_halves_the_heldout_rmse(tmp_path, fast_ledger):
     right = {m: 0 for m in HIDDEN}
     halved = 0
