@@ -3,7 +3,8 @@
 Prints one JSON object: for each set of seeds, how many scenes were measured, the flank
 errors (mean and worst of |measured - truth|, deg), the worst antisymmetric part
 (left error - right error) / 2, the worst error of the camera roll, the flanks more than
-1 and 2 deg off with ``ok: true``, and each refusal's reason; the time taken and the
+1 and 2 deg off with ``ok: true``, the scenes measured by one flank the other refused
+(``one_flank_refused``), and each refusal's reason; the time taken and the
 versions. The truths are geometric (the tangent lines of the projected cone), so these
 are the figures quoted in ``docs/measurement.md`` for issues 16 and 19.
 
@@ -34,7 +35,7 @@ import numpy as np
 
 LIFTED = {"max_scene_rel_rms": 1.0, "max_scene_se_deg": 99.0, "max_scene_weak_edge": 1.0,
           "min_scene_half_fitted": 0.0, "min_scene_upper_fitted": 0.0,
-          "max_scene_bend_deg": 90.0}
+          "max_scene_bend_deg": 90.0, "max_scene_lone_se_deg": 99.0}
 
 
 def _seeds(text: str) -> list[int]:
@@ -59,7 +60,8 @@ def _one(job) -> dict:
     t = sc.truth
     if not m.ok:
         return {"seed": seed, "ok": False, "reason": m.error}
-    out = {"seed": seed, "ok": True, "roll_err": m.roll_deg - t["roll_deg"], "spurious": []}
+    out = {"seed": seed, "ok": True, "roll_err": m.roll_deg - t["roll_deg"], "spurious": [],
+           "lone": bool(m.refused_flanks)}
     for side in ("left", "right"):
         got = getattr(m, f"{side}_deg")
         out[f"{side}_err"] = None if got is None or t[f"{side}_deg"] is None else (
@@ -97,6 +99,7 @@ def summarize(rows: list[dict]) -> dict:
                        antisymmetric_seed=two[int(anti.argmax())]["seed"])
     out["spurious_flank"] = [[r["seed"], side] for r in rows if r["ok"]
                              for side in r.get("spurious", [])]
+    out["one_flank_refused"] = [r["seed"] for r in rows if r["ok"] and r.get("lone")]
     out["refused"] = [[r["seed"], r["reason"]] for r in rows if not r["ok"]]
     return out
 

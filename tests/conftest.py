@@ -114,3 +114,21 @@ def _measure_scenes(kind: str, seeds, **override) -> list:
 def measure_scenes():
     """:func:`_measure_scenes`, for the scene and shadow test sets."""
     return _measure_scenes
+
+
+def _assert_flank_refused(m, side: str, reason: str, truth: dict) -> None:
+    """``side``'s flank was refused for ``reason`` and its angle not reported: the picture
+    refused, or that flank alone with the other measured alone (then within 1 deg of
+    ``truth``)."""
+    assert getattr(m, f"{side}_deg") is None, (side, getattr(m, f"{side}_deg"))
+    said = m.refused_flanks.get(side, "") if m.ok else m.error
+    assert reason in said, said
+    if m.ok:
+        other = "right" if side == "left" else "left"
+        assert abs(getattr(m, f"{other}_deg") - truth[f"{other}_deg"]) <= 1.0, m.summary()
+
+
+@pytest.fixture(scope="session")
+def assert_flank_refused():
+    """:func:`_assert_flank_refused`, for the tests of the scene gates."""
+    return _assert_flank_refused

@@ -47,8 +47,9 @@ def test_at_least_95_percent_of_scenes_are_measured(results):
 
 
 def _errors(results):
+    """|measured - truth| of every flank measured (one alone where the other was refused)."""
     return np.abs([getattr(m, f"{s}_deg") - t[f"{s}_deg"] for t, m in results if m.ok
-                   for s in ("left", "right")])
+                   for s in ("left", "right") if getattr(m, f"{s}_deg") is not None])
 
 
 def test_flank_errors_mean_within_acceptance(results):
@@ -96,14 +97,16 @@ def test_a_heap_of_the_tables_colour_and_hue_is_refused_for_that_reason():
     assert err > 1.0
 
 
-def test_an_outline_that_barely_stands_out_is_refused_not_reported_degrees_off():
+def test_an_outline_that_barely_stands_out_is_refused_not_reported_degrees_off(
+        assert_flank_refused):
     # Lentil on oak, 14 deg above the table (seed 2053, outside the test set): along
     # its left flank the heap differs from the table by about the table's own noise. Its
     # outline there is a guess; measured anyway, the flank is 2.2 deg off, and the
     # ragged-outline gate alone lets it through.
     sc = scene_photo(**random_scene(2053, "bench"))
     m = measure(sc.image[:, :, ::-1])
-    assert not m.ok and "stands out from the table and wall by less than 3 times" in m.error
+    assert_flank_refused(m, "left", "stands out from the table and wall by less than 3 times",
+                         sc.truth)
     lifted = measure(sc.image[:, :, ::-1], limits={"max_scene_weak_edge": 1.0})
     assert lifted.ok
     assert abs(lifted.left_deg - sc.truth["left_deg"]) > 1.5
@@ -136,6 +139,39 @@ def test_one_slope_at_a_wall_that_is_not_there_is_read_as_the_heap_on_the_table(
     # single slopes, tests/test_imaging_accuracy.py, are read so on their table edge).
 
 
+def test_a_flank_whose_other_one_was_refused_is_measured_alone(results):
+    # Seed 150: the right flank's outline is lost against the table (rms 9 % of the heap's
+    # height); the left one is traced cleanly (standard error 0.15 deg) and the base's
+    # direction comes from the table's edges, not from the heap: the left one is reported
+    # alone, with the reason the right one was refused.
+    (t, m), = [(t, m) for t, m in results if t["seed"] == 150]
+    assert m.ok and m.mode == "left" and m.right_deg is None
+    assert abs(m.left_deg - t["left_deg"]) < 0.5 and m.mean_deg == m.left_deg
+    assert set(m.refused_flanks) == {"right"} and "right flank" in m.refused_flanks["right"]
+    assert any(w.startswith("only the left flank was measured") for w in m.warnings)
+    assert m.width_px > 0 and m.to_dict()["refused_flanks"] == m.refused_flanks
+    assert m.row()["refused_flank"].startswith("right: ") and "refused" in m.summary()
+    # Asked for both flanks, the picture is refused for the right one.
+    sc = scene_photo(**random_scene(150, "bench"))
+    both = measure(sc.image[:, :, ::-1], flanks="both")
+    assert not both.ok and "right flank" in both.error and both.left_deg is None
+    # On the heaps with two flanks measured, nothing is refused.
+    assert all(not m.refused_flanks for _, m in results if m.ok and m.mode == "both")
+
+
+def test_a_lone_flank_not_traced_twice_as_certainly_as_the_gate_asks_is_refused():
+    # Seed 141: the right flank refused (rms 11 % of the heap's height), the left one
+    # passes the gates for a flank beside another (standard error 0.39 deg, limit 0.7)
+    # but comes out 1.1 deg off: alone it must be certain within 0.3 deg, and is refused.
+    sc = scene_photo(**random_scene(141, "bench"))
+    m = measure(sc.image[:, :, ::-1])
+    assert not m.ok and "not certain enough to stand for the heap" in m.error
+    assert "poor straight-line fit on the right flank" in m.error
+    lifted = measure(sc.image[:, :, ::-1], limits={"max_scene_lone_se_deg": 0.7})
+    assert lifted.ok and lifted.mode == "left" and lifted.left_se_deg > 0.3
+    assert abs(lifted.left_deg - sc.truth["left_deg"]) > 1.0
+
+
 def test_the_fitting_window_follows_how_the_toe_was_found(results):
     from reposekit.imaging.pipeline import FIT_RANGE, validate_options
 
@@ -158,11 +194,9 @@ def test_the_fitting_window_follows_how_the_toe_was_found(results):
 
 
 def test_no_angle_two_degrees_off_with_ok_true(results):
-    bad = []
-    for t, m in results:
-        for s in ("left", "right"):
-            if m.ok and abs(getattr(m, f"{s}_deg") - t[f"{s}_deg"]) > 2.0:
-                bad.append((t["seed"], s))
+    bad = [(t["seed"], s) for t, m in results if m.ok for s in ("left", "right")
+           if getattr(m, f"{s}_deg") is not None and abs(getattr(m, f"{s}_deg")
+                                                         - t[f"{s}_deg"]) > 2.0]
     assert not bad
     # ... nor in the repository's sample images.
     truth = read_truth(os.path.join(ROOT, "images", "truth.csv"))
@@ -174,14 +208,14 @@ def test_no_angle_two_degrees_off_with_ok_true(results):
                 assert abs(getattr(m, f"{s}_deg") - row[f"{s}_deg"]) <= 2.0, f
 
 
-def test_a_line_resting_on_half_its_flank_is_refused(measure_scenes):
+def test_a_line_resting_on_half_its_flank_is_refused(measure_scenes, assert_flank_refused):
     # Shadow seed 27 with 1 gray level of sensor noise (the set draws 1.5-5): the lower
     # half of its left flank's outline runs off the line and is left out, and the line on
     # the upper half alone came out 2.67 deg off with ok: true. Such a line measures half
     # a flank: the scene reading refuses it and says so, and nothing is reported 2 deg off.
     ((t, m),) = measure_scenes("shadow", [27], noise=1.0)
-    assert not m.ok, (m.left_deg - t["left_deg"], m.right_deg - t["right_deg"])
-    assert "left flank's line rests on only 0% of the points in the lower half" in m.error
+    assert_flank_refused(m, "left", "left flank's line rests on only 0% of the points in the "
+                         "lower half", t)
     # With the gate lifted the same reading is the one that was 2.67 deg off.
     sc = scene_photo(**{**random_scene(27, "shadow"), "noise": 1.0})
     lifted = measure(sc.image[:, :, ::-1], limits={"min_scene_half_fitted": 0.0})
@@ -201,9 +235,8 @@ def test_a_camera_with_little_noise_gets_no_angle_two_degrees_off_with_ok_true(m
     bad = []
     for kind, seed in (("shadow", 27), ("bench", 102)):
         ((t, m),) = measure_scenes(kind, [seed], noise=1.0)
-        for s in ("left", "right"):
-            if m.ok and abs(getattr(m, f"{s}_deg") - t[f"{s}_deg"]) > 2.0:
-                bad.append((kind, seed, s))
+        bad += [(kind, seed, s) for s in ("left", "right") if m.ok and getattr(
+            m, f"{s}_deg") is not None and abs(getattr(m, f"{s}_deg") - t[f"{s}_deg"]) > 2.0]
     assert not bad
 
 
@@ -233,7 +266,8 @@ def test_the_top_and_the_bottom_of_a_face_are_not_paired_across_the_picture(meas
     assert rolls and all(abs(r - t["roll_deg"]) < 0.2 for r in rolls), rolls
 
 
-def test_a_flank_bent_by_an_outline_lost_on_part_of_it_is_refused(measure_scenes):
+def test_a_flank_bent_by_an_outline_lost_on_part_of_it_is_refused(measure_scenes,
+                                                                  assert_flank_refused):
     # Bench seeds 1240 and 2112 (unseen draws): part of the right flank's outline is traced
     # on the table beside it (a shadow's rim), so its halves differ by 12-14 deg, and the
     # line through the whole came out 2.2-2.5 deg off with ok: true (a warning said curved).
@@ -241,10 +275,10 @@ def test_a_flank_bent_by_an_outline_lost_on_part_of_it_is_refused(measure_scenes
     # here to see this one.)
     upper_lifted = {"min_scene_upper_fitted": 0.0}
     for (t, m), seed in zip(measure_scenes("bench", [1240, 2112]), (1240, 2112), strict=True):
-        assert not m.ok, seed
+        assert m.right_deg is None, seed
         sc = scene_photo(**random_scene(seed, "bench"))
         bend = measure(sc.image[:, :, ::-1], limits=upper_lifted)
-        assert not bend.ok and "right flank's outline bends by" in bend.error, (seed, bend.error)
+        assert_flank_refused(bend, "right", "right flank's outline bends by", t)
         lifted = measure(sc.image[:, :, ::-1], limits={**upper_lifted, "max_scene_bend_deg": 90.0})
         assert lifted.ok and lifted.flanks["right"].curved, seed
         assert abs(lifted.right_deg - t["right_deg"]) > 2.0, seed

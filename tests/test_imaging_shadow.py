@@ -25,10 +25,13 @@ def results(measure_scenes):
 
 
 def _errors(results):
+    """(left, right) measured - truth of each scene measured; NaN for a flank refused while
+    the other was measured alone."""
     rows = []
     for t, m in results:
         if m.ok:
-            rows.append((m.left_deg - t["left_deg"], m.right_deg - t["right_deg"]))
+            rows.append([np.nan if got is None else got - t[f"{s}_deg"] for s, got in
+                         (("left", m.left_deg), ("right", m.right_deg))])
     return np.array(rows)
 
 
@@ -36,7 +39,7 @@ def test_shadow_photos_are_measured_as_scenes_or_refused_for_a_reason(results):
     ok = [m for _, m in results if m.ok]
     assert len(ok) >= 0.9 * len(results), [(t["seed"], m.error) for t, m in results
                                             if not m.ok]
-    assert all(m.mode == "both" for m in ok)
+    assert all(m.mode == "both" or m.refused_flanks for m in ok)  # (no slope at a wall)
     # Read as a scene; where that failed early (the heap not told from the bands) and the
     # gray threshold gave a base line not along a table edge, that reading stands, and
     # says that its roll is not a level reference.
@@ -53,19 +56,20 @@ def test_shadow_photos_are_measured_as_scenes_or_refused_for_a_reason(results):
 
 def test_flank_errors_mean_within_acceptance(results):
     err = np.abs(_errors(results))
+    err = err[np.isfinite(err)]
     assert err.size >= 96
     assert err.mean() <= 0.3, f"mean {err.mean():.3f} deg"
 
 
 def test_flank_errors_worst_within_acceptance(results):
     err = np.abs(_errors(results))
-    assert err.max() <= 1.0, f"worst {err.max():.3f} deg"
+    assert np.nanmax(err) <= 1.0, f"worst {np.nanmax(err):.3f} deg"
 
 
 def test_antisymmetric_part_stays_bounded(results):
     # What holds today (see the xfail below for the issue's bound).
     e = _errors(results)
-    assert (np.abs(e[:, 0] - e[:, 1]) / 2).max() <= 0.55
+    assert np.nanmax(np.abs(e[:, 0] - e[:, 1]) / 2) <= 0.55
 
 
 @pytest.mark.xfail(strict=True, reason="issue 16 bound not met: worst antisymmetric error "
@@ -76,7 +80,7 @@ def test_shadow_does_not_tilt_the_flanks_apart(results):
     # A tilted base shows as opposite errors on the two flanks (left - right) / 2.
     e = _errors(results)
     anti = np.abs(e[:, 0] - e[:, 1]) / 2
-    assert anti.max() <= 0.3, f"worst antisymmetric error {anti.max():.3f} deg"
+    assert np.nanmax(anti) <= 0.3, f"worst antisymmetric error {np.nanmax(anti):.3f} deg"
 
 
 def test_roll_is_the_camera_roll_from_the_table_edges(results):
@@ -107,7 +111,7 @@ def test_the_set_reproduces_the_issue_with_the_threshold_alone(results):
     # The same photos through the gray threshold and the heap's lower edge (the reading
     # before this issue) come out worse: the test set does contain the problem.
     worse = 0
-    for t, m in [r for r in results if r[1].ok][:20]:
+    for t, m in [r for r in results if r[1].ok and not r[1].refused_flanks][:20]:
         sc = scene_photo(**random_scene(t["seed"], "shadow"))
         old = measure(sc.image[:, :, ::-1], base="bottom")
         if not old.ok:
@@ -163,13 +167,14 @@ def test_a_table_of_the_walls_colour_seen_from_just_above_is_read_on_its_one_edg
     assert abs(m.left_deg - t["left_deg"]) < 0.5 and abs(m.right_deg - t["right_deg"]) < 0.5
 
 
-def test_a_flank_whose_outline_was_lost_near_the_apex_is_refused(measure_scenes):
+def test_a_flank_whose_outline_was_lost_near_the_apex_is_refused(measure_scenes,
+                                                                 assert_flank_refused):
     # Shadow seed 1379 (an unseen draw): near the apex the left flank's outline ran up into
     # the wall, and more than half of the upper half of its window was left out of the fit;
     # the line through what remained came out 4.2 deg off with ok: true. Of 1990 flanks
     # measured in 1170 generated scenes no other keeps less than half of that half.
     ((t, m),) = measure_scenes("shadow", [1379])
-    assert not m.ok and "upper half of its fitted window" in m.error, m.error
+    assert_flank_refused(m, "left", "upper half of its fitted window", t)
     sc = scene_photo(**random_scene(1379, "shadow"))
     lifted = measure(sc.image[:, :, ::-1], limits={"min_scene_upper_fitted": 0.0})
     assert lifted.ok and lifted.flanks["left"].fitted_share[1] < 0.5
@@ -184,4 +189,4 @@ def test_a_flank_whose_outline_was_lost_near_the_apex_is_refused(measure_scenes)
                    "measured within 0.2 deg")
 def test_an_unseen_shadow_scene_gets_no_angle_two_degrees_off_with_ok_true(measure_scenes):
     ((t, m),) = measure_scenes("shadow", [1302])
-    assert not m.ok or abs(m.left_deg - t["left_deg"]) <= 2.0
+    assert not m.ok or m.left_deg is None or abs(m.left_deg - t["left_deg"]) <= 2.0

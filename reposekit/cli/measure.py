@@ -96,7 +96,9 @@ def format_table(measurements, truth: dict | None = None, legend: bool = True) -
             vals = [m.segment(side, part) for part in ("toe", "middle", "top")]
             segs.append("/".join(_fmt(v, 1) for v in vals) if any(
                 v is not None for v in vals) else "-")
-        note = m.error if not m.ok else ("curved" if m.curved else "")
+        notes = (["curved"] if m.curved else []) + [f"{side} flank refused"
+                                                    for side in m.refused_flanks]
+        note = m.error if not m.ok else ", ".join(notes)
         r = [name, "yes" if m.ok else "NO", _fmt(m.left_deg), _fmt(m.right_deg),
              _fmt(m.mean_deg), _fmt(m.mean_se_deg), m.mode or "-", *segs]
         if scaled:

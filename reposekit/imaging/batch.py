@@ -142,7 +142,8 @@ def measure_folder(folder, *, recursive: bool = False, jobs: int = 1, progress: 
 
     Columns: ``path``, ``ok``, ``left_deg``, ``right_deg``, ``mean_deg``, their
     standard errors, ``mode``, heap size, ``roll_deg``, ``curved``, rms and R2
-    per flank, the toe/middle/top angles per flank, ``error`` and ``warnings``
+    per flank, the toe/middle/top angles per flank, ``refused_flank`` (a flank refused
+    while the other was measured alone), ``error`` and ``warnings``
     (see :meth:`Measurement.row`). Options as :func:`measure_many`.
     """
     import pandas as pd

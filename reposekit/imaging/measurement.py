@@ -107,6 +107,10 @@ class Measurement:
         the picture in each class.
     flanks : dict
         ``{"left": FlankResult, "right": FlankResult}`` for the flanks measured.
+    refused_flanks : dict
+        ``{side: reason}`` for a flank of a heap standing on a table that was found
+        but could not be traced (``flanks="auto"``): the angle is then the other
+        flank's alone, ``mode`` names that one, and a warning says so.
     segments : list of Segment
         Toe, middle and top angles of each flank.
     profile_px : list of (x, y)
@@ -142,6 +146,7 @@ class Measurement:
     options: dict = field(default_factory=dict, repr=False)
     binarization: dict = field(default_factory=dict, repr=False)
     scene: dict = field(default_factory=dict, repr=False)
+    refused_flanks: dict = field(default_factory=dict)
 
     # -- convenience ---------------------------------------------------------------------
     def flank(self, side: str) -> FlankResult | None:
@@ -181,6 +186,7 @@ class Measurement:
             "image_size": self.image_size,
             "binarization": self.binarization,
             "scene": self.scene,
+            "refused_flanks": dict(self.refused_flanks),
         }
         if profile:
             d["profile_px"] = self.profile_px
@@ -201,6 +207,7 @@ class Measurement:
             r[f"{side}_r2"] = _get(f, "r2")
             for part in PARTS:
                 r[f"{side}_{part}_deg"] = self.segment(side, part)
+        r["refused_flank"] = "; ".join(f"{k}: {v}" for k, v in self.refused_flanks.items()) or None
         r["error"] = self.error
         r["warnings"] = "; ".join(self.warnings)
         return to_jsonable(r)
@@ -228,6 +235,8 @@ class Measurement:
             if self.mean_deg is not None:
                 lines.append(f"mean            : {self.mean_deg:6.2f} deg +/- "
                              f"{self.mean_se_deg:.2f}")
+            for side, reason in self.refused_flanks.items():
+                lines.append(f"{side:>5} flank     : refused ({reason})")
             size = f"height {self.height_px:.1f} px, width {self.width_px:.1f} px"
             if self.height_mm is not None:
                 size += f" ({self.height_mm:.1f} mm x {self.width_mm:.1f} mm)"

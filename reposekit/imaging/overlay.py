@@ -69,6 +69,8 @@ def draw_overlay(image: np.ndarray, m: Measurement) -> np.ndarray:
         cv2.drawMarker(img, P(m.apex_px), _YELLOW, cv2.MARKER_CROSS, int(20 * font), thick)
     head = (f"mean {m.mean_deg:.1f} deg" if m.ok and m.mean_deg is not None
             else f"NOT MEASURED: {m.error}")
+    for side in m.refused_flanks if m.ok else ():
+        head += f" ({m.mode} flank alone; the {side} one refused)"
     y = int(30 * font) + 5
     for line in _wrap(head, max(20, int(w / (18 * font)))):
         _label(img, line, (10, y), _WHITE if m.ok else _LIGHT_RED, font, thick)

@@ -200,7 +200,7 @@ def _clear_numbers(m: Measurement) -> None:
                  "mean_se_deg"):
         setattr(m, name, None)
     m.ok = False
-    m.flanks, m.segments = {}, []
+    m.flanks, m.segments, m.refused_flanks = {}, [], {}
 
 
 def _strip_posts(region_mask: np.ndarray) -> np.ndarray:
@@ -269,7 +269,8 @@ def _measure_into(m: Measurement, img: np.ndarray, decode_factor: float, o: dict
         # heap as what stands on the table and differs from the bands.
         scene_reading, scene_error = _try_scene(m, *scene_args)
     if scene_error is not None or not is_scene:
-        before = replace(m, warnings=list(m.warnings), flanks={}, segments=[])
+        before = replace(m, warnings=list(m.warnings), flanks={}, segments=[],
+                         refused_flanks={})
         # One level edge only (a table top of the wall's colour, seen from just above it):
         # read first by the threshold, as a side view on a table edge; what stands on that
         # edge may still be read as on a table where that fails or finds a wall.
@@ -324,7 +325,8 @@ def _try_scene(m: Measurement, color, edges, roll_ref, o, limits, px, x_off, y_o
     Returns ``(reading, error)``: the scene reading (None if the heap was not found) and
     the reason it failed (None when ``m`` was filled).
     """
-    trial = replace(m, warnings=list(m.warnings), flanks={}, segments=[])
+    trial = replace(m, warnings=list(m.warnings), flanks={}, segments=[],
+                    refused_flanks={})
     reading = None
     try:
         reading = _read_scene(color, edges, roll_ref, o, limits, px)
@@ -600,7 +602,7 @@ def _finish(m: Measurement, r: _Reading, o, limits, px, x_off, y_off) -> None:
         xi, yi = base.to_image(uu, vv)
         return (np.asarray(xi) * px + x_off, np.asarray(yi) * px + y_off)
 
-    failures = []
+    failures = {}
     for side in ("left", "right"):
         fl = getattr(split, side)
         if fl is None:
@@ -609,16 +611,16 @@ def _finish(m: Measurement, r: _Reading, o, limits, px, x_off, y_off) -> None:
                                         r.grain_px)
         m.warnings += warns
         if reason:
-            failures.append(reason)
+            failures[side] = reason
             continue
         m.flanks[side] = res
-        m.segments += res.segments
     if r.roll_source == "level edges":
-        failures += _untraced_flanks(m.flanks, split, r, limits, height, px)
-    if failures:
-        raise MeasureError("; ".join(failures))
+        failures |= _untraced_flanks(m.flanks, split, r, limits, height, px)
+    _keep_one_flank(m, split, r, failures, o, limits)
+    for res in m.flanks.values():
+        m.segments += res.segments
 
-    m.mode = split.mode
+    m.mode = split.mode if not m.refused_flanks else next(iter(m.flanks))
     lf, rf = m.flanks.get("left"), m.flanks.get("right")
     m.left_deg, m.right_deg = (lf.deg if lf else None), (rf.deg if rf else None)
     m.left_se_deg, m.right_se_deg = (lf.se_deg if lf else None), (rf.se_deg if rf else None)
@@ -663,6 +665,40 @@ def _finish(m: Measurement, r: _Reading, o, limits, px, x_off, y_off) -> None:
     step = max(1, x.size // 2000)
     m.profile_px = np.column_stack([x[::step] * px + x_off, y[::step] * px + y_off]).round(
         2).tolist()
+
+
+def _keep_one_flank(m: Measurement, split, r: _Reading, failures: dict, o, limits) -> None:
+    """Raise for the flanks that failed, unless one of a heap's two may stand alone.
+
+    A heap standing on the table, its base line's direction from the table's edges (not
+    from the heap): with one flank refused, the other's angle does not depend on it. But
+    a picture where one flank could not be told from the table is a hard one for the
+    other too (over 570 generated bench scenes, such lone flanks erred 0.45 deg on mean,
+    against 0.2 beside a second flank), so it stands alone only when traced at least
+    twice as certainly as the gate for a flank beside another asks
+    (``max_scene_lone_se_deg``). With ``flanks="auto"`` that flank is then reported
+    alone, the other's reason kept in ``m.refused_flanks`` and warned;
+    ``flanks="both"`` asks for both and is refused.
+    """
+    if not failures:
+        return
+    kept = [s for s in m.flanks if s not in failures]
+    if (split.mode == "both" and o["flanks"] == "auto" and r.roll_source == "level edges"
+            and len(kept) == 1):
+        (side, reason), = failures.items()
+        lone = m.flanks[kept[0]]
+        if lone.se_deg <= limits["max_scene_lone_se_deg"]:
+            m.flanks.pop(side, None)
+            m.refused_flanks = {side: reason}
+            m.warnings.append(f"only the {kept[0]} flank was measured; the {side} one was "
+                              f"refused: {reason}")
+            return
+        failures[kept[0]] = (
+            f"the {kept[0]} flank alone is not certain enough to stand for the heap "
+            f"(standard error {lone.se_deg:.2f} deg, limit {limits['max_scene_lone_se_deg']:g} "
+            "for a flank whose other one was refused)")
+        failures = {s: failures[s] for s in ("left", "right") if s in failures}
+    raise MeasureError("; ".join(failures.values()))
 
 
 #: What ``roll_deg`` is, by where the base line's direction came from.
@@ -710,7 +746,7 @@ def _window(fl: Flank, fit_range, o: dict, limits: dict) -> tuple[float, float]:
     return best
 
 
-def _untraced_flanks(flanks: dict, split, r: _Reading, limits, height, px) -> list[str]:
+def _untraced_flanks(flanks: dict, split, r: _Reading, limits, height, px) -> dict[str, str]:
     """Why flanks read against bands of similar colour were not traced cleanly (if so).
 
     There a ragged outline (its scatter a large part of the heap's height, or enough to
@@ -723,18 +759,18 @@ def _untraced_flanks(flanks: dict, split, r: _Reading, limits, height, px) -> li
     halves differ by over 10 deg in angle, well beyond their standard errors (a heap's
     own bend is a few degrees; such a bend is a stretch of outline traced on something else).
     """
-    reasons = []
+    reasons = {}
     for side, res in flanks.items():
         rel = res.rms_px / (height * px)
         if rel > limits["max_scene_rel_rms"]:
-            reasons.append(
+            reasons[side] = (
                 f"the {side} flank's outline could not be traced cleanly against the table "
                 f"and wall (fit rms {rel:.1%} of the heap height, limit "
                 f"{limits['max_scene_rel_rms']:.1%}): the heap is too close to them in "
                 "colour and texture")
             continue
         if res.se_deg > limits["max_scene_se_deg"]:
-            reasons.append(
+            reasons[side] = (
                 f"the {side} flank's outline, traced against the table and wall, scatters so "
                 f"that its angle is uncertain by {res.se_deg:.2f} deg (standard error, limit "
                 f"{limits['max_scene_se_deg']:g}): the heap is too close to them in colour and "
@@ -743,7 +779,7 @@ def _untraced_flanks(flanks: dict, split, r: _Reading, limits, height, px) -> li
         half = min(res.fitted_share) if res.fitted_share else 1.0
         if half < limits["min_scene_half_fitted"]:
             which = "lower" if res.fitted_share[0] <= res.fitted_share[1] else "upper"
-            reasons.append(
+            reasons[side] = (
                 f"the {side} flank's line rests on only {half:.0%} of the points in the {which} "
                 f"half of its fitted window (limit {limits['min_scene_half_fitted']:.0%}; the "
                 "rest left the line and was left out): its outline was lost there against the "
@@ -754,7 +790,7 @@ def _untraced_flanks(flanks: dict, split, r: _Reading, limits, height, px) -> li
         # half of it is gone the outline was lost there.
         upper = res.fitted_share[1] if res.fitted_share else 1.0
         if upper < limits["min_scene_upper_fitted"]:
-            reasons.append(
+            reasons[side] = (
                 f"the {side} flank's line rests on only {upper:.0%} of the points in the upper "
                 f"half of its fitted window (limit {limits['min_scene_upper_fitted']:.0%}; the "
                 "rest left the line and was left out): its outline was lost near the apex "
@@ -763,7 +799,7 @@ def _untraced_flanks(flanks: dict, split, r: _Reading, limits, height, px) -> li
         bend = res.curvature_deg
         if (np.isfinite(bend) and abs(bend) > limits["max_scene_bend_deg"]
                 and abs(res.curvature_t) > limits["max_scene_bend_t"]):
-            reasons.append(
+            reasons[side] = (
                 f"the {side} flank's outline bends by {bend:+.1f} deg between its lower and "
                 f"upper half ({abs(res.curvature_t):.0f} standard errors; limit "
                 f"{limits['max_scene_bend_deg']:g} deg): traced against the table and wall, "
@@ -777,7 +813,7 @@ def _untraced_flanks(flanks: dict, split, r: _Reading, limits, height, px) -> li
         xi, _ = r.base.to_image(fl.u[sel], fl.v[sel])
         weak = float(np.mean(np.interp(xi, r.x, r.step) < limits["min_scene_edge_step"]))
         if weak > limits["max_scene_weak_edge"]:
-            reasons.append(
+            reasons[side] = (
                 f"the {side} flank's outline stands out from the table and wall by less than "
                 f"{limits['min_scene_edge_step']:g} times their noise along {weak:.0%} of its "
                 f"fitted length (limit {limits['max_scene_weak_edge']:.0%}): the heap is too "

@@ -36,6 +36,7 @@ DEFAULT_LIMITS = {
     "min_scene_upper_fitted": 0.5,  # ... or on less of the upper half (near the apex): refuse
     "max_scene_bend_deg": 10.0,    # ... its halves this far apart in angle ...
     "max_scene_bend_t": 8.0,       # ... and by this many standard errors: refuse
+    "max_scene_lone_se_deg": 0.3,  # the other flank refused: this one stands alone only below
     "warn_left_out": 0.2,          # ... stretches left out of a flank's fit: warn above
 }
 
