@@ -673,7 +673,7 @@ def _keep_one_flank(m: Measurement, split, r: _Reading, failures: dict, o, limit
     A heap standing on the table, its base line's direction from the table's edges (not
     from the heap): with one flank refused, the other's angle does not depend on it. But
     a picture where one flank could not be told from the table is a hard one for the
-    other too (over 570 generated bench scenes, such lone flanks erred 0.45 deg on mean,
+    other too (over 570 generated bench scenes, such lone flanks erred 0.42 deg on mean,
     against 0.2 beside a second flank), so it stands alone only when traced at least
     twice as certainly as the gate for a flank beside another asks
     (``max_scene_lone_se_deg``). With ``flanks="auto"`` that flank is then reported
