@@ -1,11 +1,11 @@
 """Moisture sweep of the reduced virtual tests with liquid-bridge cohesion.
 
-For each scenario (reduced cylinder lift: 300 spheres; reduced pumping plate: 600), each free
-water content (mass fraction) and each random seed: the angle from the particles and the
-run-out (:func:`reposekit.scenarios.deposit_of`: the heap's base radius, or the deposit's
-reach beyond the gate). Results go to ``--out`` (JSON, written after every run; runs already
-there are not repeated, so an interrupted sweep resumes), and a summary per scenario and
-moisture (mean and standard deviation over the seeds) is printed as JSON.
+For each scenario (reduced cylinder lift: 300 spheres; reduced pumping plate: 1200 in a 24 mm
+box), each free water content (mass fraction) and each random seed: the angle from the
+particles and the run-out (:func:`reposekit.scenarios.deposit_of`: the heap's base radius,
+or the deposit's reach beyond the gate). Results go to ``--out`` (JSON, written after every
+run; runs already there are not repeated, so an interrupted sweep resumes), and a summary per
+scenario and moisture (mean and standard deviation over the seeds) is printed as JSON.
 
 ``--surface-tension`` sweeps the liquid's surface tension too (N/m, default water's 0.072):
 at a fixed moisture it sets the granular Bond number, the contact pull over the seed's weight.

@@ -278,17 +278,17 @@ def test_heap_angle_grows_with_seed_seed_friction(heaps):
     assert low_r.angle.mean == pytest.approx(REF_LOW_MU_R, abs=3 * REF_SD)
 
 
-# The reduced pumping plate (600 seeds, 40 x 12 x 40 mm box) at the reduced centre values
-# leaves no slope on some random seeds (the 12 mm face of rolling-locked spheres holds) and its
-# render is refused on others; with free rolling (mu_r 0.1 seed-seed and seed-plate) every seed
-# of 0-4 left one slope, read on the render too:
-#   python benchmarks/heap_seeds.py --scenario pumping-plate --seeds 0-4 \
-#       --factor mu_r_pp=0.1 --factor mu_r_ps=0.1
-# particles 37.9, 32.3, 32.0, 35.3, 32.3 deg; render - particles +0.41, -0.16, +0.85, +1.56,
-# +0.47 deg
+# The reduced pumping plate (1200 seeds, 40 x 24 x 40 mm box) with free rolling (mu_r 0.1
+# seed-seed and seed-plate; at the reduced centre values, rolling-locked, the fill stands as a
+# 45-57 deg face and its render is refused on some seeds): every seed of 10-17 left one slope,
+# read on the render too (reference seeds, not the test's):
+#   scenarios.reduced_pumping_plate(load_params().with_factors(mu_r_pp=0.1, mu_r_ps=0.1),
+#                                   seed=s) for s in 10..17
+# particles 31.1, 34.6, 33.1, 32.7, 30.2, 27.6, 33.6, 31.0 deg (31.73 +- 2.23); render -
+# particles +0.10 to +1.24 deg (seeds 0-17, 12-30 s a run on one core)
 PP_FACTORS = dict(mu_r_pp=0.1, mu_r_ps=0.1)
 PP_SEEDS = (0, 1, 2)
-PP_REF, PP_SD = 33.98, 2.58
+PP_REF, PP_SD = 31.73, 2.23
 
 
 @pytest.mark.slow
@@ -312,10 +312,47 @@ def test_reduced_pumping_plate_leaves_a_slope_that_the_render_reads_alike():
         assert m["ok"], (seed, m["error"])
         diffs.append(m["mean_deg"] - a.mean)
         angles.append(a.mean)
-    # one flank a heap: each within 2 deg (1.6 the largest of five), on average within 1
+    # one flank a heap: each within 2 deg (1.24 the largest of eleven), on average within 1
     assert np.abs(diffs).max() <= 2.0
     assert abs(np.mean(diffs)) <= 1.0
     assert np.mean(angles) == pytest.approx(PP_REF, abs=3 * PP_SD / math.sqrt(len(angles)))
+
+
+#: The paper's optimum (Table 4 row, section 3.5) with equivalent spheres and LIGGGHTS' epsd
+#: rolling law (the law that follows EDEM, docs/edem_gap.md), as soft reduced seeds.
+OPTIMUM_EPSD = """
+[parameters]
+v_p = 0.22
+mu_s_pp = 0.25
+mu_r_pp = 0.67
+C_p = 0.64
+mu_s_ps = 0.55
+mu_r_ps = 0.45
+C_s = 0.34
+[model]
+rolling = "epsd"
+[shape]
+model = "sphere"
+"""
+
+
+@pytest.mark.slow
+def test_reduced_pumping_plate_box_is_wide_enough_to_leave_a_slope_at_the_optimum():
+    # At the paper's optimum the reduced box once 12 mm wide (five seeds) left a slope on one
+    # random seed of 0-2 only (22.4 deg; the fill held between the side walls). Boxes 36 and
+    # 48 mm wide left one on every seed, at 32.2 and 33.4 deg (three seeds each, 31.6-34.4):
+    # the reduced box, 24 mm, must do the same and read what they read.
+    from reposekit.params import loads_params
+
+    params = loads_params(OPTIMUM_EPSD, source="optimum_epsd.toml")
+    angles = []
+    for seed in (0, 1, 2):
+        run = scenarios.reduced_pumping_plate(params, seed=seed).run()
+        assert run.angle.valid.sum() == 1, seed
+        angles.append(run.angle.mean)
+    # the six wider boxes' mean; the spread between seeds, pooled over 24-48 mm
+    wider, sd = 32.8, 1.2
+    assert np.mean(angles) == pytest.approx(wider, abs=3 * sd / math.sqrt(len(angles)))
 
 
 def test_phases_end_when_the_time_left_is_shorter_than_a_step():

@@ -496,7 +496,10 @@ REDUCED_DIMS = {
     "cylinder-lift": dict(inner_diameter=0.016, height=0.04, count=300, fill="pack",
                           fill_radius=None, fill_z=(0.0025, 0.038), settle_time=None,
                           lift_speed=0.1, lift_distance=0.02, final_settle=None, max_time=1.0),
-    "pumping-plate": dict(box_length=0.04, box_width=0.012, box_height=0.04, count=600,
+    # (a box 24 mm, 11 sphere diameters wide: at the paper's optimum a 12 mm box left a slope on
+    # one random seed of three, 24, 36 and 48 mm on every one, at 31.9, 32.2 and 33.4 deg;
+    # docs/validation.md)
+    "pumping-plate": dict(box_length=0.04, box_width=0.024, box_height=0.04, count=1200,
                           rate=6000.0, settle_time=None, gate_speed=0.1, gate_lift=0.03,
                           apron=0.05, final_settle=None, max_time=1.0),
 }
@@ -576,7 +579,7 @@ def reduced_cylinder_lift(params: ParamSet | str | None = None, *, seed: int | N
 
 def reduced_pumping_plate(params: ParamSet | str | None = None, *, seed: int | None = None,
                           **dims) -> VirtualTest:
-    """A small pumping-plate box: 600 equivalent spheres, 40 x 12 x 40 mm box, G_p = 4 MPa
+    """A small pumping-plate box: 1200 equivalent spheres, 40 x 24 x 40 mm box, G_p = 4 MPa
     (keys the parameter file sets win, as in :func:`reduced_cylinder_lift`)."""
     p = reduced_params(params)
     return pumping_plate(p, seed=seed, **_reduced_dims(p, "pumping-plate", dims))
