@@ -291,7 +291,7 @@ PP_SEEDS = (0, 1, 2)
 PP_REF, PP_SD = 31.73, 2.23
 
 
-@pytest.mark.slow(cost_s=90)
+@pytest.mark.slow
 def test_reduced_pumping_plate_leaves_a_slope_that_the_render_reads_alike():
     from reposekit.params import load_params
 
@@ -336,7 +336,7 @@ model = "sphere"
 """
 
 
-@pytest.mark.slow(cost_s=75)
+@pytest.mark.slow
 def test_reduced_pumping_plate_box_is_wide_enough_to_leave_a_slope_at_the_optimum():
     # At the paper's optimum the reduced box once 12 mm wide (five seeds) left a slope on one
     # random seed of 0-2 only (22.4 deg; the fill held between the side walls). Boxes 36 and
