@@ -203,6 +203,11 @@ def _clear_numbers(m: Measurement) -> None:
     m.flanks, m.segments, m.refused_flanks = {}, [], {}
 
 
+def _unread(m: Measurement) -> Measurement:
+    """A copy of ``m`` as before any reading filled it (no flanks), its warnings its own."""
+    return replace(m, warnings=list(m.warnings), flanks={}, segments=[], refused_flanks={})
+
+
 def _strip_posts(region_mask: np.ndarray) -> np.ndarray:
     # A frame or wall edge merged with the heap shows as a tall narrow strip reaching
     # the top border; opening with a wide horizontal element removes such strips.
@@ -269,8 +274,7 @@ def _measure_into(m: Measurement, img: np.ndarray, decode_factor: float, o: dict
         # heap as what stands on the table and differs from the bands.
         scene_reading, scene_error = _try_scene(m, *scene_args)
     if scene_error is not None or not is_scene:
-        before = replace(m, warnings=list(m.warnings), flanks={}, segments=[],
-                         refused_flanks={})
+        before = _unread(m)
         # One level edge only (a table top of the wall's colour, seen from just above it):
         # read first by the threshold, as a side view on a table edge; what stands on that
         # edge may still be read as on a table where that fails or finds a wall.
@@ -325,8 +329,7 @@ def _try_scene(m: Measurement, color, edges, roll_ref, o, limits, px, x_off, y_o
     Returns ``(reading, error)``: the scene reading (None if the heap was not found) and
     the reason it failed (None when ``m`` was filled).
     """
-    trial = replace(m, warnings=list(m.warnings), flanks={}, segments=[],
-                    refused_flanks={})
+    trial = _unread(m)
     reading = None
     try:
         reading = _read_scene(color, edges, roll_ref, o, limits, px)
@@ -697,7 +700,6 @@ def _keep_one_flank(m: Measurement, split, r: _Reading, failures: dict, o, limit
             f"the {kept[0]} flank alone is not certain enough to stand for the heap "
             f"(standard error {lone.se_deg:.2f} deg, limit {limits['max_scene_lone_se_deg']:g} "
             "for a flank whose other one was refused)")
-        failures = {s: failures[s] for s in ("left", "right") if s in failures}
     raise MeasureError("; ".join(failures.values()))
 
 
