@@ -5,7 +5,10 @@ box), each free water content (mass fraction) and each random seed: the angle fr
 particles and the run-out (:func:`reposekit.scenarios.deposit_of`: the heap's base radius,
 or the deposit's reach beyond the gate). Results go to ``--out`` (JSON, written after every
 run; runs already there are not repeated, so an interrupted sweep resumes), and a summary per
-scenario and moisture (mean and standard deviation over the seeds) is printed as JSON.
+scenario and moisture (mean and standard deviation over the seeds) is printed as JSON. Each
+run records its ``setup``, a key of what else decides it (the parameter file after the
+reduced test's changes, the box or cylinder dimensions, the engine's version): a file holding
+runs of another setup is refused rather than resumed, so two boxes are never averaged together.
 
 ``--surface-tension`` sweeps the liquid's surface tension too (N/m, default water's 0.072):
 at a fixed moisture it sets the granular Bond number, the contact pull over the seed's weight.
@@ -31,7 +34,21 @@ import numpy as np
 
 from reposekit.io import atomic_write_json
 from reposekit.params import load_params
+from reposekit.runs.spec import canonical, engine_version
 from reposekit.virtual import scenarios
+
+
+def setup_key(params_file, scenario: str) -> str:
+    """16 hex digits naming what decides a run besides its moisture, surface tension and
+    seed: the reduced test's parameter set and dimensions, and the engine's version."""
+    import hashlib
+
+    p = scenarios.reduced_params(load_params(params_file).replace("scenario", name=scenario))
+    params = {k: v for k, v in p.to_dict().items() if k not in ("run", "cohesion")}
+    ident = canonical({"params": params, "dims": scenarios._reduced_dims(p, scenario, {}),
+                       "engine": engine_version()})
+    text = json.dumps(ident, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
 def one_run(params_file, scenario: str, moisture: float, seed: int,
@@ -43,7 +60,7 @@ def one_run(params_file, scenario: str, moisture: float, seed: int,
     vt = scenarios.build(p, seed=seed, reduced=True)
     run = vt.run()
     return {"scenario": scenario, "moisture": moisture, "seed": seed,
-            "surface_tension": surface_tension,
+            "surface_tension": surface_tension, "setup": setup_key(params_file, scenario),
             "angle_deg": run.angle.angle_deg, "angle_raw_deg": run.angle.mean,
             "angle_error": run.angle.angle_error, "deposit": scenarios.deposit_of(vt, run),
             "sim_time_s": run.sim_time, "wall_s": round(time.perf_counter() - t0, 1),
@@ -128,6 +145,16 @@ def main(argv=None) -> int:
     ap.add_argument("--plot", type=Path, default=None, help="write the summary figure (PNG)")
     args = ap.parse_args(argv)
     done = json.loads(args.out.read_text())["runs"] if args.out.exists() else []
+    setups = {sc: setup_key(args.params, sc) for sc in args.scenarios.split(",")}
+    setups.update({sc: setup_key(args.params, sc) for sc in {r["scenario"] for r in done}
+                   if sc not in setups})
+    stale = sorted({r["scenario"] for r in done if r.get("setup") != setups[r["scenario"]]})
+    if stale:
+        print(f"error: {args.out} holds {', '.join(stale)} runs of another setup (another "
+              "parameter file, box or cylinder dimensions, or engine version, or runs made "
+              "before setups were recorded): resuming would average them with new ones. "
+              "Give another --out, or move that file away.", file=sys.stderr)
+        return 2
     key = {(r["scenario"], r["moisture"], r.get("surface_tension", 0.072), r["seed"])
            for r in done}
     tensions = [float(g) for g in args.surface_tension.split(",")]
