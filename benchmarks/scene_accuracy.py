@@ -16,7 +16,11 @@ Usage::
     python benchmarks/scene_accuracy.py --kind bench --seeds 100-159 --lift-gates
     python benchmarks/scene_accuracy.py --kind bench --box alternate --flanks named
 
-``--noise`` and ``--jpeg-quality`` (0: no JPEG) override what each scene drew;
+``--noise`` and ``--jpeg-quality`` (0: no JPEG) override what each scene drew; ``--ideal``
+draws each scene's heap, grains and camera as drawn but black seeds on a white table before a
+light wall, with no shadow, lighting gradient, blur, noise or JPEG: what is left of the errors
+is the outline's own (its grains, the footprint's curve at the toes), the floor any reading
+of the outline meets;
 ``--lift-gates`` lifts the scene gates (rms, standard error, weak step, half fitted) to show
 what the refused scenes would have given. ``--box`` stands a box's wall at each heap's top
 (``scene_photo(box=...)``); ``--flanks named`` then asks for the one flank by name, and
@@ -36,6 +40,12 @@ import numpy as np
 LIFTED = {"max_scene_rel_rms": 1.0, "max_scene_se_deg": 99.0, "max_scene_weak_edge": 1.0,
           "min_scene_half_fitted": 0.0, "min_scene_upper_fitted": 0.0,
           "max_scene_bend_deg": 90.0, "max_scene_lone_se_deg": 99.0}
+
+
+#: ``--ideal``: the scene's geometry in the contrast and cleanness no photo has.
+IDEAL = {"table": "white plastic", "wall_tone": 210.0, "seeds": "rape", "seed_gain": 1.0,
+         "light_gradient": 0.0, "shadow": False, "noise": 0.0, "blur": 0.0,
+         "jpeg_quality": None}
 
 
 def _seeds(text: str) -> list[int]:
@@ -112,6 +122,8 @@ def main(argv=None) -> int:
     p.add_argument("--noise", type=float, default=None)
     p.add_argument("--jpeg-quality", type=int, default=None)
     p.add_argument("--lift-gates", action="store_true")
+    p.add_argument("--ideal", action="store_true",
+                   help="the same heaps in ideal contrast, no noise (the outline's own errors)")
     p.add_argument("--box", choices=["left", "right", "alternate"], default=None,
                    help="a box's wall at the heap's top on that side (alternate: by seed)")
     p.add_argument("--flanks", choices=["auto", "named"], default="auto",
@@ -128,6 +140,8 @@ def main(argv=None) -> int:
         override["noise"] = args.noise
     if args.jpeg_quality is not None:
         override["jpeg_quality"] = args.jpeg_quality or None
+    if args.ideal:
+        override.update(IDEAL)
     limits = LIFTED if args.lift_gates else None
     kinds = ["shadow", "bench"] if args.kind == "both" else [args.kind]
     test_sets = {"shadow": "0-59", "bench": "100-159"}

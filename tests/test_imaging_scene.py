@@ -112,6 +112,38 @@ def test_an_outline_that_barely_stands_out_is_refused_not_reported_degrees_off(
     assert abs(lifted.left_deg - sc.truth["left_deg"]) > 1.5
 
 
+def test_an_outline_mostly_faint_or_left_out_is_refused(assert_flank_refused):
+    # Pepper on pine, 8 deg above the table (seed 4236, an unseen draw): along the left
+    # flank's lower half the heap is of the table's colour. 22 % of the window barely steps
+    # up from the table, 40 % left the line and was left out; neither alone passes its
+    # limit of 30 %, and the line through what remains came out 2.2 deg off with ok: true.
+    # Together they are 40 % of the window not traced: refused, the right flank stands alone.
+    sc = scene_photo(**random_scene(4236, "bench"))
+    m = measure(sc.image[:, :, ::-1])
+    assert_flank_refused(m, "left", "was not traced along 40% of its fitted length",
+                         sc.truth)
+    assert "left out of the fit) along 40%" in m.refused_flanks["left"]
+    lifted = measure(sc.image[:, :, ::-1], limits={"max_scene_weak_edge": 1.0})
+    assert lifted.ok and lifted.mode == "both"
+    assert abs(lifted.left_deg - sc.truth["left_deg"]) > 2.0
+
+
+def test_a_threshold_reading_where_the_bands_hid_the_heap_must_be_as_certain():
+    # Mung on a green mat, 15 deg above it (seed 5115, an unseen draw): the heap is not told
+    # from the mat, and the gray threshold found only its top, above the table's back edge,
+    # standing on that edge. Its flanks' standard errors are 0.75 and 0.77 deg (a heap read
+    # on the table must be within 0.5); reported, they were 2.2 and 2.9 deg off with ok: true.
+    sc = scene_photo(**random_scene(5115, "bench"))
+    m = measure(sc.image[:, :, ::-1])
+    assert not m.ok
+    assert "read by the gray threshold where the heap could not be told" in m.error
+    assert m.left_deg is None and m.right_deg is None
+    lifted = measure(sc.image[:, :, ::-1], limits={"max_scene_se_deg": 9.0})
+    assert lifted.ok and min(lifted.left_se_deg, lifted.right_se_deg) > 0.7
+    assert any("could not be separated from them" in w for w in lifted.warnings)
+    assert abs(lifted.right_deg - sc.truth["right_deg"]) > 2.0
+
+
 def test_an_outline_that_leaves_its_angle_uncertain_is_refused():
     # Soy on pine, 8 deg above the table (seed 3105, outside the test set): seeds of the
     # table's hue. The outline scatters by only 1.7 % of the heap's height, but in long
@@ -159,9 +191,9 @@ def test_a_flank_whose_other_one_was_refused_is_measured_alone(results):
     assert all(not m.refused_flanks for _, m in results if m.ok and m.mode == "both")
 
 
-def test_a_lone_flank_not_traced_twice_as_certainly_as_the_gate_asks_is_refused():
+def test_a_lone_flank_not_traced_more_certainly_than_the_gate_asks_is_refused():
     # Seed 141: the right flank refused (rms 11 % of the heap's height), the left one
-    # passes the gates for a flank beside another (standard error 0.39 deg, limit 0.7)
+    # passes the gates for a flank beside another (standard error 0.39 deg, limit 0.5)
     # but comes out 1.1 deg off: alone it must be certain within 0.3 deg, and is refused.
     sc = scene_photo(**random_scene(141, "bench"))
     m = measure(sc.image[:, :, ::-1])
@@ -213,12 +245,20 @@ def test_a_line_resting_on_half_its_flank_is_refused(measure_scenes, assert_flan
     # half of its left flank's outline runs off the line and is left out, and the line on
     # the upper half alone came out 2.67 deg off with ok: true. Such a line measures half
     # a flank: the scene reading refuses it and says so, and nothing is reported 2 deg off.
+    # (Its angle is also uncertain by 0.67 deg, which refuses it first since that gate's
+    # limit is 0.5: lifted here to see this one.)
     ((t, m),) = measure_scenes("shadow", [27], noise=1.0)
-    assert_flank_refused(m, "left", "left flank's line rests on only 0% of the points in the "
-                         "lower half", t)
-    # With the gate lifted the same reading is the one that was 2.67 deg off.
+    assert_flank_refused(m, "left", "its angle is uncertain by 0.67 deg", t)
     sc = scene_photo(**{**random_scene(27, "shadow"), "noise": 1.0})
-    lifted = measure(sc.image[:, :, ::-1], limits={"min_scene_half_fitted": 0.0})
+    se_lifted = {"max_scene_se_deg": 0.7}
+    half = measure(sc.image[:, :, ::-1], limits=se_lifted)
+    assert_flank_refused(half, "left", "left flank's line rests on only 0% of the points in "
+                         "the lower half", t)
+    # With the gate lifted the same reading is the one that was 2.67 deg off.
+    # (the stretch left out is more than 30 % of the window, which the untraced gate
+    # refuses too: lifted with it)
+    lifted = measure(sc.image[:, :, ::-1], limits={**se_lifted, "min_scene_half_fitted": 0.0,
+                                                   "max_scene_weak_edge": 1.0})
     assert lifted.ok and lifted.flanks["left"].fitted_share[0] < 0.05
     assert abs(lifted.left_deg - t["left_deg"]) > 2.0
     # On flanks of the test set measured at their drawn noise, both halves carry the line.
@@ -226,18 +266,20 @@ def test_a_line_resting_on_half_its_flank_is_refused(measure_scenes, assert_flan
                for f in r.flanks.values())
 
 
-@pytest.mark.xfail(strict=True, reason="known defect: with less sensor noise than the test "
-                   "sets draw (1 gray level, not 1.5-5) bench seed 102's right flank, whose "
-                   "rim grains are of the table's colour, is traced 2-3 px inside the heap "
-                   "and comes out 2.02 deg off with ok: true; at its drawn noise it is 0.77 "
-                   "off, and saved without JPEG it is refused (standard error 0.83 deg)")
 def test_a_camera_with_little_noise_gets_no_angle_two_degrees_off_with_ok_true(measure_scenes):
+    # With less sensor noise than the sets draw (1 gray level, not 1.5-5), bench seed 102's
+    # right flank, whose rim grains are of the table's colour, is traced 2-3 px inside the
+    # heap; at the standard-error limit of 0.7 deg it came out 2.02 deg off with ok: true.
     bad = []
     for kind, seed in (("shadow", 27), ("bench", 102)):
         ((t, m),) = measure_scenes(kind, [seed], noise=1.0)
         bad += [(kind, seed, s) for s in ("left", "right") if m.ok and getattr(
             m, f"{s}_deg") is not None and abs(getattr(m, f"{s}_deg") - t[f"{s}_deg"]) > 2.0]
     assert not bad
+    assert m.right_deg is None   # (seed 102's right flank: uncertain by over 0.5 deg)
+    sc = scene_photo(**{**random_scene(102, "bench"), "noise": 1.0})
+    old = measure(sc.image[:, :, ::-1], limits={"max_scene_se_deg": 0.7})
+    assert old.ok and abs(old.right_deg - t["right_deg"]) > 2.0
 
 
 def test_roll_comes_from_the_table_edges_not_a_checked_cloth(results):
@@ -271,15 +313,16 @@ def test_a_flank_bent_by_an_outline_lost_on_part_of_it_is_refused(measure_scenes
     # Bench seeds 1240 and 2112 (unseen draws): part of the right flank's outline is traced
     # on the table beside it (a shadow's rim), so its halves differ by 12-14 deg, and the
     # line through the whole came out 2.2-2.5 deg off with ok: true (a warning said curved).
-    # (2112's outline is also lost near the apex, which refuses it first: that gate is lifted
-    # here to see this one.)
-    upper_lifted = {"min_scene_upper_fitted": 0.0}
+    # (2112's outline is also lost near the apex, and 1240's angle is uncertain by 0.68 deg,
+    # which refuse them first: those gates are lifted here to see this one.)
+    upper_lifted = {"min_scene_upper_fitted": 0.0, "max_scene_se_deg": 0.7}
     for (t, m), seed in zip(measure_scenes("bench", [1240, 2112]), (1240, 2112), strict=True):
         assert m.right_deg is None, seed
         sc = scene_photo(**random_scene(seed, "bench"))
         bend = measure(sc.image[:, :, ::-1], limits=upper_lifted)
         assert_flank_refused(bend, "right", "right flank's outline bends by", t)
-        lifted = measure(sc.image[:, :, ::-1], limits={**upper_lifted, "max_scene_bend_deg": 90.0})
+        lifted = measure(sc.image[:, :, ::-1], limits={**upper_lifted, "max_scene_bend_deg": 90.0,
+                                                       "max_scene_weak_edge": 1.0})
         assert lifted.ok and lifted.flanks["right"].curved, seed
         assert abs(lifted.right_deg - t["right_deg"]) > 2.0, seed
 

@@ -176,17 +176,24 @@ def test_a_flank_whose_outline_was_lost_near_the_apex_is_refused(measure_scenes,
     ((t, m),) = measure_scenes("shadow", [1379])
     assert_flank_refused(m, "left", "upper half of its fitted window", t)
     sc = scene_photo(**random_scene(1379, "shadow"))
-    lifted = measure(sc.image[:, :, ::-1], limits={"min_scene_upper_fitted": 0.0})
+    # (the stretches left out are also 39 % of the window, which the untraced gate refuses:
+    # lifted too, to see the line)
+    lifted = measure(sc.image[:, :, ::-1], limits={"min_scene_upper_fitted": 0.0,
+                                                   "max_scene_weak_edge": 1.0})
     assert lifted.ok and lifted.flanks["left"].fitted_share[1] < 0.5
     assert abs(lifted.left_deg - t["left_deg"]) > 2.0
 
 
-@pytest.mark.xfail(strict=True, reason="known defect: shadow seed 1302 (an unseen draw; pine "
-                   "and soy, the camera 7 deg above the table): the lower part of the left "
-                   "flank's outline is lost against the table, the toe is placed high (the toe "
-                   "line tilts 3.6 deg, which only warns) and the flank comes out 2.9 deg off "
-                   "with ok: true; its fitted shares (0.44 lower, 1.0 upper) are those of flanks "
-                   "measured within 0.2 deg")
-def test_an_unseen_shadow_scene_gets_no_angle_two_degrees_off_with_ok_true(measure_scenes):
+def test_an_unseen_shadow_scene_gets_no_angle_two_degrees_off_with_ok_true(
+        measure_scenes, assert_flank_refused):
+    # Shadow seed 1302 (an unseen draw; pine and soy, the camera 7 deg above the table): the
+    # lower part of the left flank's outline is lost against the table and the toe placed
+    # high. Its fitted shares are those of good flanks, but its angle is uncertain by 0.63
+    # deg: refused (limit 0.5), the right flank (0.14 deg) stands alone. At the old limit
+    # of 0.7 the left flank came out 2.9 deg off with ok: true.
     ((t, m),) = measure_scenes("shadow", [1302])
-    assert not m.ok or m.left_deg is None or abs(m.left_deg - t["left_deg"]) <= 2.0
+    assert_flank_refused(m, "left", "its angle is uncertain by", t)
+    sc = scene_photo(**random_scene(1302, "shadow"))
+    lifted = measure(sc.image[:, :, ::-1], limits={"max_scene_se_deg": 0.7})
+    assert lifted.ok and 0.5 < lifted.left_se_deg <= 0.7
+    assert abs(lifted.left_deg - t["left_deg"]) > 2.0

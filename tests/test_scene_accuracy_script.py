@@ -88,3 +88,17 @@ def test_box_scenes_with_the_flank_named(script, capsys):
     assert s["measured"] == 2 and s["flank_error_worst_deg"] == pytest.approx(max(errs))
     assert "antisymmetric_worst_deg" not in s and s["spurious_flank"] == []
     assert (out["box"], out["flanks"]) == ("alternate", "named")
+
+
+def test_the_ideal_scenes_keep_each_heap_and_camera(script):
+    from reposekit.synth_scenes import random_scene, scene_photo
+
+    drawn = {**random_scene(7, "shadow"), "width": 240}
+    plain, ideal = scene_photo(**drawn), scene_photo(**{**drawn, **script.IDEAL})
+    for key in ("left_deg", "right_deg", "roll_deg", "toes_px", "apex_px"):
+        assert ideal.truth[key] == plain.truth[key]
+    assert plain.truth["shadow"] is not None and ideal.truth["shadow"] is None
+    assert ideal.jpeg is None
+    # black seeds on a white table: the heap is the darkest thing above the table's front
+    ax, ay = (int(round(v)) for v in ideal.truth["apex_px"])
+    assert ideal.image[ay + 6, ax].mean() < 80 < ideal.image[ay - 6, ax].mean()

@@ -235,6 +235,8 @@ class _Reading:
     #: step up from the background (scene evidence units: the background's noise is 1).
     grain_px: float | None = None
     step: np.ndarray | None = field(default=None, repr=False)
+    #: A flank less certain than this (standard error, deg) is refused (None: no limit).
+    max_se_deg: float | None = None
 
 
 def _measure_into(m: Measurement, img: np.ndarray, decode_factor: float, o: dict):
@@ -425,8 +427,11 @@ def _read_binary(m, work, o, limits, px, roll_ref, scene_error, edges) -> _Readi
     if suspect:
         _check_toes_on_base(split, base, limits)
     source = "heap base" if base.method in ("bottom", "ground") else "image rows"
+    # (where the heap could not be told from the bands, its flanks must be as certain as
+    # those of a heap read on the table: the threshold's outline may follow a band's edge)
     return _Reading(base, x, y, split, border_left, border_right, source, warnings,
-                    fit_range=o["fit_range"] or FIT_RANGE["base line"])
+                    fit_range=o["fit_range"] or FIT_RANGE["base line"],
+                    max_se_deg=limits["max_scene_se_deg"] if suspect else None)
 
 
 def _check_same_support(binary: _Reading, scene: _Reading) -> None:
@@ -605,20 +610,27 @@ def _finish(m: Measurement, r: _Reading, o, limits, px, x_off, y_off) -> None:
         xi, yi = base.to_image(uu, vv)
         return (np.asarray(xi) * px + x_off, np.asarray(yi) * px + y_off)
 
-    failures = {}
+    failures, left_out = {}, {}
     for side in ("left", "right"):
         fl = getattr(split, side)
         if fl is None:
             continue
-        res, reason, warns = _fit_flank(fl, r.fit_range, o, limits, height, px, to_img,
-                                        r.grain_px)
+        res, reason, warns, left_out[side] = _fit_flank(fl, r.fit_range, o, limits, height,
+                                                         px, to_img, r.grain_px)
         m.warnings += warns
         if reason:
             failures[side] = reason
             continue
+        if r.max_se_deg is not None and res.se_deg > r.max_se_deg:
+            failures[side] = (
+                f"the {side} flank, read by the gray threshold where the heap could not be "
+                f"told from the picture's bands, is uncertain by {res.se_deg:.2f} deg "
+                f"(standard error, limit {r.max_se_deg:g} as for a heap read on the table): "
+                "its outline there may be a band's edge, not the heap's")
+            continue
         m.flanks[side] = res
     if r.roll_source == "level edges":
-        failures |= _untraced_flanks(m.flanks, split, r, limits, height, px)
+        failures |= _untraced_flanks(m.flanks, split, r, limits, height, px, left_out)
     _keep_one_flank(m, split, r, failures, o, limits)
     for res in m.flanks.values():
         m.segments += res.segments
@@ -677,9 +689,9 @@ def _keep_one_flank(m: Measurement, split, r: _Reading, failures: dict, o, limit
     from the heap): with one flank refused, the other's angle does not depend on it. But
     a picture where one flank could not be told from the table is a hard one for the
     other too (over 570 generated bench scenes, such lone flanks erred 0.42 deg on mean,
-    against 0.2 beside a second flank), so it stands alone only when traced at least
-    twice as certainly as the gate for a flank beside another asks
-    (``max_scene_lone_se_deg``). With ``flanks="auto"`` that flank is then reported
+    against 0.2 beside a second flank), so it stands alone only when traced more certainly
+    than the gate for a flank beside another asks (``max_scene_lone_se_deg``, 0.3 deg
+    against 0.5). With ``flanks="auto"`` that flank is then reported
     alone, the other's reason kept in ``m.refused_flanks`` and warned;
     ``flanks="both"`` asks for both and is refused.
     """
@@ -748,7 +760,8 @@ def _window(fl: Flank, fit_range, o: dict, limits: dict) -> tuple[float, float]:
     return best
 
 
-def _untraced_flanks(flanks: dict, split, r: _Reading, limits, height, px) -> dict[str, str]:
+def _untraced_flanks(flanks: dict, split, r: _Reading, limits, height, px,
+                     left_out: dict | None = None) -> dict[str, str]:
     """Why flanks read against bands of similar colour were not traced cleanly (if so).
 
     There a ragged outline (its scatter a large part of the heap's height, or enough to
@@ -760,6 +773,9 @@ def _untraced_flanks(flanks: dict, split, r: _Reading, limits, height, px) -> di
     apex, half of the upper half must hold); and one whose
     halves differ by over 10 deg in angle, well beyond their standard errors (a heap's
     own bend is a few degrees; such a bend is a stretch of outline traced on something else).
+    Nor is a flank traced where, over more than ``max_scene_weak_edge`` of its window, its
+    outline barely steps up from the bands or left its line as a stretch left out of the fit
+    (``left_out``: each flank's points so left out, from :func:`_fit_flank`).
     """
     reasons = {}
     for side, res in flanks.items():
@@ -813,23 +829,38 @@ def _untraced_flanks(flanks: dict, split, r: _Reading, limits, height, px) -> di
         fl = getattr(split, side)
         sel = fl.window(*res.fit_range)
         xi, _ = r.base.to_image(fl.u[sel], fl.v[sel])
-        weak = float(np.mean(np.interp(xi, r.x, r.step) < limits["min_scene_edge_step"]))
-        if weak > limits["max_scene_weak_edge"]:
+        weak = np.interp(xi, r.x, r.step) < limits["min_scene_edge_step"]
+        out = (left_out or {}).get(side)
+        out = np.zeros_like(weak) if out is None else out[sel]
+        untraced = float(np.mean(weak | out))
+        if untraced <= limits["max_scene_weak_edge"]:
+            continue
+        faint = (f"stands out from the table and wall by less than "
+                 f"{limits['min_scene_edge_step']:g} times their noise along")
+        limit = f"limit {limits['max_scene_weak_edge']:.0%}"
+        if out.any():
+            # (a stretch off the line is outline traced on something else: not traced either)
             reasons[side] = (
-                f"the {side} flank's outline stands out from the table and wall by less than "
-                f"{limits['min_scene_edge_step']:g} times their noise along {weak:.0%} of its "
-                f"fitted length (limit {limits['max_scene_weak_edge']:.0%}): the heap is too "
-                "close to them in colour and texture to trace")
+                f"the {side} flank's outline was not traced along {untraced:.0%} of its "
+                f"fitted length ({limit}): it {faint} {weak.mean():.0%}, and left its line "
+                f"(left out of the fit) along {out.mean():.0%}: the heap is too close to the "
+                "table and wall in colour and texture to trace")
+        else:
+            reasons[side] = (
+                f"the {side} flank's outline {faint} {untraced:.0%} of its fitted length "
+                f"({limit}): the heap is too close to them in colour and texture to trace")
     return reasons
 
 
 def _fit_flank(fl: Flank, fit_range, o, limits, height, px, to_img, grain_px=None):
+    """The line of one flank: ``(result or None, reason refused or None, warnings,
+    the flank's points left out of the fit as stretches off its line, or None)``."""
     warnings = []
     lo, hi = _window(fl, fit_range, o, limits)
     sel = fl.window(lo, hi)
     if sel.sum() < 3:
         return None, (f"the {fl.side} flank has only {int(sel.sum())} contour points between "
-                      f"{lo:.0%} and {hi:.0%} of its height"), warnings
+                      f"{lo:.0%} and {hi:.0%} of its height"), warnings, None
     if grain_px:
         # A stretch traced on something else (a shadow's rim, a band edge) is left out.
         fit = line_clear_of_excursions(fl.u[sel], fl.v[sel], 1.5 * grain_px,
@@ -839,11 +870,11 @@ def _fit_flank(fl: Flank, fit_range, o, limits, height, px, to_img, grain_px=Non
     reason, w = check_flank(fl.side, fit, fl.span, limits)
     warnings += w
     if reason:
-        return None, reason, warnings
+        return None, reason, warnings, None
     expected = 1 if fl.side == "left" else -1
     if np.sign(fit.slope) != expected:
         return None, (f"the {fl.side} flank does not fall away from the apex (fitted slope "
-                      "goes the wrong way): no heap shape found"), warnings
+                      "goes the wrong way): no heap shape found"), warnings, None
     left_out_px = []
     excluded = np.zeros(fl.u.size, bool)  # (of the flank's points: the stretches left out)
     if fit.left_out is not None:
@@ -878,7 +909,7 @@ def _fit_flank(fl: Flank, fit_range, o, limits, height, px, to_img, grain_px=Non
         curvature_deg=curv["delta_deg"], curvature_t=curv["t"], curved=curved,
         segments=segments, toe_px=(float(toe_x), float(toe_y)), bed_height_px=fl.bed_v * px,
         left_out_px=left_out_px, fitted_share=fitted)
-    return res, None, warnings
+    return res, None, warnings, excluded
 
 
 def _bend(fl: Flank, lo: float, hi: float, excluded: np.ndarray | None = None) -> dict:
