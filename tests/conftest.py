@@ -132,3 +132,15 @@ def _assert_flank_refused(m, side: str, reason: str, truth: dict) -> None:
 def assert_flank_refused():
     """:func:`_assert_flank_refused`, for the tests of the scene gates."""
     return _assert_flank_refused
+
+
+@pytest.fixture
+def hue_blind(monkeypatch):
+    """Bench scenes read without the chromaticity term of the contour's evidence (colour
+    distance and roughness alone), as ``measure`` read them before it had one. The scene
+    gates' tests were found on outlines so read, where a heap of the table's gray could
+    not be traced: a gate judges an outline whatever its evidence is made of, and these
+    are outlines that show each gate at work (read with their hue, most are now traced)."""
+    from reposekit.imaging import scene
+
+    monkeypatch.setattr(scene, "CHROMA_FLOOR", float("inf"))

@@ -17,7 +17,7 @@ import cv2
 import numpy as np
 import pytest
 
-from reposekit.imaging import measure, measure_image
+from reposekit.imaging import measure, measure_image, scene
 from reposekit.imaging.overlay import draw_overlay
 from reposekit.imaging.perspective import cone_angle_from_silhouette
 from reposekit.imaging.scene import level_edges
@@ -75,7 +75,7 @@ def test_refusals_say_the_heap_could_not_be_told_from_the_table(results):
             assert any(r in m.error for r in reasons), (t["seed"], m.error)
 
 
-def test_a_heap_of_the_tables_colour_and_hue_is_refused_for_that_reason():
+def test_a_heap_of_the_tables_colour_and_hue_is_refused_for_that_reason(hue_blind):
     # Soy on pine at the table's gray level: the same hue, the same brightness; only
     # the grains' texture differs, too little to trace the outline from 15 deg above.
     p = random_scene(118, "bench")
@@ -97,8 +97,26 @@ def test_a_heap_of_the_tables_colour_and_hue_is_refused_for_that_reason():
     assert err > 1.0
 
 
+def test_a_heap_near_the_tables_gray_is_traced_by_its_hue(monkeypatch):
+    # Lentil on pine, 14 deg above the table, lit from one side (seed 1161, outside the test
+    # set): the seeds are near the pine's gray and its streaks vary the table's brightness,
+    # so along the right flank the heap barely steps up from the table in colour distance.
+    # Its hue differs, and the streaks, the gradient and the shadow do not change hue: with
+    # the chromaticity distance in the evidence both flanks are traced.
+    sc = scene_photo(**random_scene(1161, "bench"))
+    m = measure(sc.image[:, :, ::-1])
+    assert m.ok and m.mode == "both", m.error
+    for side in ("left", "right"):
+        assert abs(getattr(m, f"{side}_deg") - sc.truth[f"{side}_deg"]) < 0.3
+    # Colour distance and roughness alone: the right flank is a guess along most of it.
+    monkeypatch.setattr(scene, "CHROMA_FLOOR", 1e9)
+    alone = measure(sc.image[:, :, ::-1])
+    why = alone.refused_flanks.get("right", "") if alone.ok else alone.error
+    assert "the right flank's outline stands out from the table and wall by less than" in why
+
+
 def test_an_outline_that_barely_stands_out_is_refused_not_reported_degrees_off(
-        assert_flank_refused):
+        assert_flank_refused, hue_blind):
     # Lentil on oak, 14 deg above the table (seed 2053, outside the test set): along
     # its left flank the heap differs from the table by about the table's own noise. Its
     # outline there is a guess; measured anyway, the flank is 2.2 deg off, and the
@@ -112,7 +130,7 @@ def test_an_outline_that_barely_stands_out_is_refused_not_reported_degrees_off(
     assert abs(lifted.left_deg - sc.truth["left_deg"]) > 1.5
 
 
-def test_an_outline_mostly_faint_or_left_out_is_refused(assert_flank_refused):
+def test_an_outline_mostly_faint_or_left_out_is_refused(assert_flank_refused, hue_blind):
     # Pepper on pine, 8 deg above the table (seed 4236, an unseen draw): along the left
     # flank's lower half the heap is of the table's colour. 22 % of the window barely steps
     # up from the table, 40 % left the line and was left out; neither alone passes its
@@ -132,7 +150,7 @@ def test_a_threshold_reading_where_the_bands_hid_the_heap_must_be_as_certain():
     # Mung on a green mat, 15 deg above it (seed 5115, an unseen draw): the heap is not told
     # from the mat, and the gray threshold found only its top, above the table's back edge,
     # standing on that edge. Its flanks' standard errors are 0.75 and 0.77 deg (a heap read
-    # on the table must be within 0.5); reported, they were 2.2 and 2.9 deg off with ok: true.
+    # on the table must be within 0.4); reported, they were 2.2 and 2.9 deg off with ok: true.
     sc = scene_photo(**random_scene(5115, "bench"))
     m = measure(sc.image[:, :, ::-1])
     assert not m.ok
@@ -144,7 +162,7 @@ def test_a_threshold_reading_where_the_bands_hid_the_heap_must_be_as_certain():
     assert abs(lifted.right_deg - sc.truth["right_deg"]) > 2.0
 
 
-def test_an_outline_that_leaves_its_angle_uncertain_is_refused():
+def test_an_outline_that_leaves_its_angle_uncertain_is_refused(hue_blind):
     # Soy on pine, 8 deg above the table (seed 3105, outside the test set): seeds of the
     # table's hue. The outline scatters by only 1.7 % of the heap's height, but in long
     # swings, so that the angle's standard error is 0.8 deg; reported, it is 1.7 deg off.
@@ -193,7 +211,7 @@ def test_a_flank_whose_other_one_was_refused_is_measured_alone(results):
 
 def test_a_lone_flank_not_traced_more_certainly_than_the_gate_asks_is_refused():
     # Seed 141: the right flank refused (rms 11 % of the heap's height), the left one
-    # passes the gates for a flank beside another (standard error 0.39 deg, limit 0.5)
+    # passes the gates for a flank beside another (standard error 0.39 deg, limit 0.4)
     # but comes out 1.1 deg off: alone it must be certain within 0.3 deg, and is refused.
     sc = scene_photo(**random_scene(141, "bench"))
     m = measure(sc.image[:, :, ::-1])
@@ -240,7 +258,8 @@ def test_no_angle_two_degrees_off_with_ok_true(results):
                 assert abs(getattr(m, f"{s}_deg") - row[f"{s}_deg"]) <= 2.0, f
 
 
-def test_a_line_resting_on_half_its_flank_is_refused(measure_scenes, assert_flank_refused):
+def test_a_line_resting_on_half_its_flank_is_refused(measure_scenes, assert_flank_refused,
+                                                     hue_blind):
     # Shadow seed 27 with 1 gray level of sensor noise (the set draws 1.5-5): the lower
     # half of its left flank's outline runs off the line and is left out, and the line on
     # the upper half alone came out 2.67 deg off with ok: true. Such a line measures half
@@ -266,17 +285,25 @@ def test_a_line_resting_on_half_its_flank_is_refused(measure_scenes, assert_flan
                for f in r.flanks.values())
 
 
-def test_a_camera_with_little_noise_gets_no_angle_two_degrees_off_with_ok_true(measure_scenes):
+def test_a_camera_with_little_noise_gets_no_angle_two_degrees_off_with_ok_true(measure_scenes,
+                                                                                monkeypatch):
     # With less sensor noise than the sets draw (1 gray level, not 1.5-5), bench seed 102's
     # right flank, whose rim grains are of the table's colour, is traced 2-3 px inside the
-    # heap; at the standard-error limit of 0.7 deg it came out 2.02 deg off with ok: true.
-    bad = []
-    for kind, seed in (("shadow", 27), ("bench", 102)):
-        ((t, m),) = measure_scenes(kind, [seed], noise=1.0)
-        bad += [(kind, seed, s) for s in ("left", "right") if m.ok and getattr(
-            m, f"{s}_deg") is not None and abs(getattr(m, f"{s}_deg") - t[f"{s}_deg"]) > 2.0]
-    assert not bad
-    assert m.right_deg is None   # (seed 102's right flank: uncertain by over 0.5 deg)
+    # heap without its hue; at the standard-error limit of 0.7 deg it came out 2.02 deg off
+    # with ok: true.
+    def bad():
+        out = []
+        for kind, seed in (("shadow", 27), ("bench", 102)):
+            ((t, m),) = measure_scenes(kind, [seed], noise=1.0)
+            out += [(kind, seed, s) for s in ("left", "right") if m.ok and getattr(
+                m, f"{s}_deg") is not None and abs(getattr(m, f"{s}_deg") - t[f"{s}_deg"]) > 2.0]
+        return out, t, m
+
+    assert not bad()[0]
+    monkeypatch.setattr(scene, "CHROMA_FLOOR", float("inf"))   # (as the hue_blind fixture)
+    found, t, m = bad()
+    assert not found
+    assert m.right_deg is None   # (seed 102's right flank: uncertain by over 0.4 deg)
     sc = scene_photo(**{**random_scene(102, "bench"), "noise": 1.0})
     old = measure(sc.image[:, :, ::-1], limits={"max_scene_se_deg": 0.7})
     assert old.ok and abs(old.right_deg - t["right_deg"]) > 2.0
@@ -309,7 +336,8 @@ def test_the_top_and_the_bottom_of_a_face_are_not_paired_across_the_picture(meas
 
 
 def test_a_flank_bent_by_an_outline_lost_on_part_of_it_is_refused(measure_scenes,
-                                                                  assert_flank_refused):
+                                                                  assert_flank_refused,
+                                                                  hue_blind):
     # Bench seeds 1240 and 2112 (unseen draws): part of the right flank's outline is traced
     # on the table beside it (a shadow's rim), so its halves differ by 12-14 deg, and the
     # line through the whole came out 2.2-2.5 deg off with ok: true (a warning said curved).

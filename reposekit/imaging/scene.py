@@ -32,6 +32,10 @@ __all__ = ["LevelEdge", "level_edges", "level_roll", "SceneClasses", "segment_sc
 #: Margin strips (fractions of the width) where the bands are read undisturbed.
 STRIP = ((0.02, 0.12), (0.88, 0.98))
 
+#: Least unit of the chromaticity distance in the contour's evidence: the margins' own
+#: scatter of it is added, so on a gray or noisy table a small hue change counts little.
+CHROMA_FLOOR = 0.004
+
 
 @dataclass
 class LevelEdge:
@@ -220,8 +224,9 @@ class SceneClasses:
     it and the table's front), 2 below-support (under the second level edge),
     3 heap, 4 cast shadow. ``shadow_fraction`` is the shadow's share of the pixels
     that differed from the background model; ``evidence`` the difference from the
-    model at 1 px blur (colour distance over the margins' noise, plus roughness), used
-    to place the contour.
+    model at 1 px blur (colour distance over the margins' noise, plus roughness, plus
+    the chromaticity distance over its own scatter in the margins), used to place the
+    contour.
     """
 
     label: np.ndarray
@@ -348,13 +353,37 @@ def segment_scene(img: np.ndarray, edges: list[LevelEdge], roll_deg: float,
     label[heap] = 3
     label[shadow] = 4
     # The same evidence unsmoothed (the image at 1 px blur against a model as sharp), for
-    # placing the contour: colour distance in units of the margins' noise, plus roughness.
+    # placing the contour: colour distance in units of the margins' noise, plus roughness
+    # (and chromaticity, below).
     d_sharp = np.linalg.norm(sharp - sharp_model, axis=2)
     noise = float(np.median(np.concatenate([d_sharp[:, a0:a1].ravel(),
                                             d_sharp[:, b0:b1].ravel()]))) + 0.5
+    evidence = d_sharp / noise + np.log2(np.maximum(tex_ratio, 1.0))
+    if nc == 3:
+        # Seeds close to the table in colour and gray can still differ in hue (lentils on
+        # oak): the distance in chromaticity adds, in units of the margins' own scatter of
+        # it plus a floor (a gray table's chromaticity is noise alone).
+        dc = _chromaticity_distance(sharp, sharp_model)
+        unit = CHROMA_FLOOR + float(np.median(np.concatenate([dc[:, a0:a1].ravel(),
+                                                             dc[:, b0:b1].ravel()])))
+        evidence = evidence + dc / unit
     return SceneClasses(label, heap, shadow, float(shadow.sum()) / n_diff,
-                        evidence=d_sharp / noise + np.log2(np.maximum(tex_ratio, 1.0)),
-                        grain_px=g)
+                        evidence=evidence, grain_px=g)
+
+
+def _chromaticity_distance(img: np.ndarray, model: np.ndarray) -> np.ndarray:
+    """Distance between the chromaticities (each channel over their sum) of two images.
+
+    Independent of brightness, so a heap of the table's hue but another gray level adds
+    nothing here (the colour distance holds that), and one of another hue at the same
+    gray level does. The 3 gray levels added to each sum keep dark pixels' noise small.
+    """
+    # (channel by channel: four times faster than along the last axis of an H x W x 3 array)
+    ci = [img[..., c] for c in range(3)]
+    cm = [model[..., c] for c in range(3)]
+    si = 1.0 / (ci[0] + ci[1] + ci[2] + 3.0)
+    sm = 1.0 / (cm[0] + cm[1] + cm[2] + 3.0)
+    return np.sqrt(sum((a * si - b * sm) ** 2 for a, b in zip(ci, cm, strict=True)))
 
 
 def _front_edge(differs: np.ndarray, edges: list[LevelEdge], g: float, x0: int, x1: int
@@ -390,8 +419,8 @@ def refine_profile(x: np.ndarray, y: np.ndarray, evidence: np.ndarray, grain_px:
     where the heap stands out strongly (or where JPEG ringing beside a strong edge
     looks rough) and inside it where it stands out little, which bends and tilts a
     flank. ``evidence`` is the unsmoothed difference from the background model (colour
-    distance in units of the margins' noise, plus roughness), near 1 on the wall or
-    table and larger on the heap.
+    distance in units of the margins' noise, plus roughness and chromaticity distance),
+    about 1-2 on the wall or table and larger on the heap.
 
     Each column's evidence is read along a smoothed version of the coarse boundary and
     averaged with its neighbours over a few grains along it (the edge is straight at
