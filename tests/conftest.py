@@ -29,6 +29,23 @@ def repo_dir() -> Path:
     return REPO
 
 
+def _load_benchmark(name: str):
+    """The script ``benchmarks/<name>.py`` as a module (the benchmarks are scripts, not a
+    package)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(name, REPO / "benchmarks" / f"{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.fixture(scope="session")
+def load_benchmark():
+    """:func:`_load_benchmark`, for the tests of what the benchmark scripts compute."""
+    return _load_benchmark
+
+
 @pytest.fixture(scope="session")
 def shared_dir() -> Path:
     """The ../shared folder beside the clone; tests that need it skip when it is absent."""
