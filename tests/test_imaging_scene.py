@@ -109,7 +109,7 @@ def test_a_heap_near_the_tables_gray_is_traced_by_its_hue(monkeypatch):
     for side in ("left", "right"):
         assert abs(getattr(m, f"{side}_deg") - sc.truth[f"{side}_deg"]) < 0.3
     # Colour distance and roughness alone: the right flank is a guess along most of it.
-    monkeypatch.setattr(scene, "CHROMA_FLOOR", 1e9)
+    monkeypatch.setattr(scene, "CHROMA_FLOOR", float("inf"))   # (as the hue_blind fixture)
     alone = measure(sc.image[:, :, ::-1])
     why = alone.refused_flanks.get("right", "") if alone.ok else alone.error
     assert "the right flank's outline stands out from the table and wall by less than" in why
@@ -265,7 +265,7 @@ def test_a_line_resting_on_half_its_flank_is_refused(measure_scenes, assert_flan
     # the upper half alone came out 2.67 deg off with ok: true. Such a line measures half
     # a flank: the scene reading refuses it and says so, and nothing is reported 2 deg off.
     # (Its angle is also uncertain by 0.67 deg, which refuses it first since that gate's
-    # limit is 0.5: lifted here to see this one.)
+    # limit is 0.4: lifted here to see this one.)
     ((t, m),) = measure_scenes("shadow", [27], noise=1.0)
     assert_flank_refused(m, "left", "its angle is uncertain by 0.67 deg", t)
     sc = scene_photo(**{**random_scene(27, "shadow"), "noise": 1.0})

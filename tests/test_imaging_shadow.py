@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from reposekit.imaging import measure
+from reposekit.imaging import measure, scene
 from reposekit.synth_scenes import random_scene, scene_photo
 
 SEEDS = range(0, 60)
@@ -201,8 +201,6 @@ def test_an_unseen_shadow_scene_gets_no_angle_two_degrees_off_with_ok_true(
     # with ok: true.
     ((t, m),) = measure_scenes("shadow", [1302])
     assert_flank_refused(m, "left", "its angle is uncertain by", t)
-    from reposekit.imaging import scene
-
     monkeypatch.setattr(scene, "CHROMA_FLOOR", float("inf"))
     ((t, m),) = measure_scenes("shadow", [1302])
     assert_flank_refused(m, "left", "its angle is uncertain by", t)

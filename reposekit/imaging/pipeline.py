@@ -691,7 +691,7 @@ def _keep_one_flank(m: Measurement, split, r: _Reading, failures: dict, o, limit
     other too (over 570 generated bench scenes, such lone flanks erred 0.42 deg on mean,
     against 0.2 beside a second flank), so it stands alone only when traced more certainly
     than the gate for a flank beside another asks (``max_scene_lone_se_deg``, 0.3 deg
-    against 0.5). With ``flanks="auto"`` that flank is then reported
+    against 0.4). With ``flanks="auto"`` that flank is then reported
     alone, the other's reason kept in ``m.refused_flanks`` and warned;
     ``flanks="both"`` asks for both and is refused.
     """

@@ -32,8 +32,9 @@ __all__ = ["LevelEdge", "level_edges", "level_roll", "SceneClasses", "segment_sc
 #: Margin strips (fractions of the width) where the bands are read undisturbed.
 STRIP = ((0.02, 0.12), (0.88, 0.98))
 
-#: Least unit of the chromaticity distance in the contour's evidence: the margins' own
-#: scatter of it is added, so on a gray or noisy table a small hue change counts little.
+#: Least unit of the chromaticity distance in the contour's evidence (the margins' own
+#: scatter of it is added): on a gray table, whose chromaticity hardly scatters, a faint
+#: tint must not count as much as the heap's.
 CHROMA_FLOOR = 0.004
 
 
