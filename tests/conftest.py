@@ -152,12 +152,19 @@ def assert_flank_refused():
 
 
 @pytest.fixture
-def hue_blind(monkeypatch):
-    """Bench scenes read without the chromaticity term of the contour's evidence (colour
-    distance and roughness alone), as ``measure`` read them before it had one. The scene
+def hide_hue(monkeypatch):
+    """A call that makes ``measure`` read bench scenes without the chromaticity term of the
+    contour's evidence (colour distance and roughness alone), as it read them before it had
+    one; for the rest of the test."""
+    from reposekit.imaging import scene
+
+    return lambda: monkeypatch.setattr(scene, "CHROMA_FLOOR", float("inf"))
+
+
+@pytest.fixture
+def hue_blind(hide_hue):
+    """The whole test reads bench scenes without their hue (:func:`hide_hue`). The scene
     gates' tests were found on outlines so read, where a heap of the table's gray could
     not be traced: a gate judges an outline whatever its evidence is made of, and these
     are outlines that show each gate at work (read with their hue, most are now traced)."""
-    from reposekit.imaging import scene
-
-    monkeypatch.setattr(scene, "CHROMA_FLOOR", float("inf"))
+    hide_hue()

@@ -17,7 +17,7 @@ import cv2
 import numpy as np
 import pytest
 
-from reposekit.imaging import measure, measure_image, scene
+from reposekit.imaging import measure, measure_image
 from reposekit.imaging.overlay import draw_overlay
 from reposekit.imaging.perspective import cone_angle_from_silhouette
 from reposekit.imaging.scene import level_edges
@@ -97,7 +97,7 @@ def test_a_heap_of_the_tables_colour_and_hue_is_refused_for_that_reason(hue_blin
     assert err > 1.0
 
 
-def test_a_heap_near_the_tables_gray_is_traced_by_its_hue(monkeypatch):
+def test_a_heap_near_the_tables_gray_is_traced_by_its_hue(hide_hue):
     # Lentil on pine, 14 deg above the table, lit from one side (seed 1161, outside the test
     # set): the seeds are near the pine's gray and its streaks vary the table's brightness,
     # so along the right flank the heap barely steps up from the table in colour distance.
@@ -109,7 +109,7 @@ def test_a_heap_near_the_tables_gray_is_traced_by_its_hue(monkeypatch):
     for side in ("left", "right"):
         assert abs(getattr(m, f"{side}_deg") - sc.truth[f"{side}_deg"]) < 0.3
     # Colour distance and roughness alone: the right flank is a guess along most of it.
-    monkeypatch.setattr(scene, "CHROMA_FLOOR", float("inf"))   # (as the hue_blind fixture)
+    hide_hue()
     alone = measure(sc.image[:, :, ::-1])
     why = alone.refused_flanks.get("right", "") if alone.ok else alone.error
     assert "the right flank's outline stands out from the table and wall by less than" in why
@@ -286,7 +286,7 @@ def test_a_line_resting_on_half_its_flank_is_refused(measure_scenes, assert_flan
 
 
 def test_a_camera_with_little_noise_gets_no_angle_two_degrees_off_with_ok_true(measure_scenes,
-                                                                                monkeypatch):
+                                                                                hide_hue):
     # With less sensor noise than the sets draw (1 gray level, not 1.5-5), bench seed 102's
     # right flank, whose rim grains are of the table's colour, is traced 2-3 px inside the
     # heap without its hue; at the standard-error limit of 0.7 deg it came out 2.02 deg off
@@ -300,7 +300,7 @@ def test_a_camera_with_little_noise_gets_no_angle_two_degrees_off_with_ok_true(m
         return out, t, m
 
     assert not bad()[0]
-    monkeypatch.setattr(scene, "CHROMA_FLOOR", float("inf"))   # (as the hue_blind fixture)
+    hide_hue()
     found, t, m = bad()
     assert not found
     assert m.right_deg is None   # (seed 102's right flank: uncertain by over 0.4 deg)

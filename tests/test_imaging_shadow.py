@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from reposekit.imaging import measure, scene
+from reposekit.imaging import measure
 from reposekit.synth_scenes import random_scene, scene_photo
 
 SEEDS = range(0, 60)
@@ -192,16 +192,16 @@ def test_a_flank_whose_outline_was_lost_near_the_apex_is_refused(measure_scenes,
 
 
 def test_an_unseen_shadow_scene_gets_no_angle_two_degrees_off_with_ok_true(
-        measure_scenes, assert_flank_refused, monkeypatch):
+        measure_scenes, assert_flank_refused, hide_hue):
     # Shadow seed 1302 (an unseen draw; pine and soy, the camera 7 deg above the table): the
     # lower part of the left flank's outline is lost against the table. Its fitted shares
     # are those of good flanks, but its angle is uncertain by 0.64 deg: refused (limit 0.4),
-    # the right flank stands alone. Read without its hue (as the hue_blind fixture) the toe
+    # the right flank stands alone. Read without its hue (hide_hue) the toe
     # was placed high too, and at the old limit of 0.7 the left flank came out 2.9 deg off
     # with ok: true.
     ((t, m),) = measure_scenes("shadow", [1302])
     assert_flank_refused(m, "left", "its angle is uncertain by", t)
-    monkeypatch.setattr(scene, "CHROMA_FLOOR", float("inf"))
+    hide_hue()
     ((t, m),) = measure_scenes("shadow", [1302])
     assert_flank_refused(m, "left", "its angle is uncertain by", t)
     sc = scene_photo(**random_scene(1302, "shadow"))

@@ -761,7 +761,7 @@ def _window(fl: Flank, fit_range, o: dict, limits: dict) -> tuple[float, float]:
 
 
 def _untraced_flanks(flanks: dict, split, r: _Reading, limits, height, px,
-                     left_out: dict | None = None) -> dict[str, str]:
+                     left_out: dict) -> dict[str, str]:
     """Why flanks read against bands of similar colour were not traced cleanly (if so).
 
     There a ragged outline (its scatter a large part of the heap's height, or enough to
@@ -830,8 +830,7 @@ def _untraced_flanks(flanks: dict, split, r: _Reading, limits, height, px,
         sel = fl.window(*res.fit_range)
         xi, _ = r.base.to_image(fl.u[sel], fl.v[sel])
         weak = np.interp(xi, r.x, r.step) < limits["min_scene_edge_step"]
-        out = (left_out or {}).get(side)
-        out = np.zeros_like(weak) if out is None else out[sel]
+        out = left_out[side][sel]
         untraced = float(np.mean(weak | out))
         if untraced <= limits["max_scene_weak_edge"]:
             continue

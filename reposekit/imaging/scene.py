@@ -356,18 +356,18 @@ def segment_scene(img: np.ndarray, edges: list[LevelEdge], roll_deg: float,
     # The same evidence unsmoothed (the image at 1 px blur against a model as sharp), for
     # placing the contour: colour distance in units of the margins' noise, plus roughness
     # (and chromaticity, below).
+    def margins_median(a):
+        return float(np.median(np.concatenate([a[:, a0:a1].ravel(), a[:, b0:b1].ravel()])))
+
     d_sharp = np.linalg.norm(sharp - sharp_model, axis=2)
-    noise = float(np.median(np.concatenate([d_sharp[:, a0:a1].ravel(),
-                                            d_sharp[:, b0:b1].ravel()]))) + 0.5
+    noise = margins_median(d_sharp) + 0.5
     evidence = d_sharp / noise + np.log2(np.maximum(tex_ratio, 1.0))
     if nc == 3:
         # Seeds close to the table in colour and gray can still differ in hue (lentils on
         # oak): the distance in chromaticity adds, in units of the margins' own scatter of
         # it plus a floor (a gray table's chromaticity is noise alone).
         dc = _chromaticity_distance(sharp, sharp_model)
-        unit = CHROMA_FLOOR + float(np.median(np.concatenate([dc[:, a0:a1].ravel(),
-                                                             dc[:, b0:b1].ravel()])))
-        evidence = evidence + dc / unit
+        evidence = evidence + dc / (CHROMA_FLOOR + margins_median(dc))
     return SceneClasses(label, heap, shadow, float(shadow.sum()) / n_diff,
                         evidence=evidence, grain_px=g)
 
