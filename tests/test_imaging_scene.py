@@ -77,7 +77,9 @@ def test_refusals_say_the_heap_could_not_be_told_from_the_table(results):
 
 def test_a_heap_of_the_tables_colour_and_hue_is_refused_for_that_reason(hue_blind):
     # Soy on pine at the table's gray level: the same hue, the same brightness; only
-    # the grains' texture differs, too little to trace the outline from 15 deg above.
+    # the grains' texture differs, too little to trace the left flank's outline from
+    # 15 deg above. The right one, placed where the colour is half way from the table's
+    # to the heap's, is traced within 0.1 deg and measured alone.
     p = random_scene(118, "bench")
     t_gray = float(np.dot((120, 180, 215), [0.114, 0.587, 0.299]))
     s_gray = float(np.dot((130, 195, 215), [0.114, 0.587, 0.299]))
@@ -85,16 +87,15 @@ def test_a_heap_of_the_tables_colour_and_hue_is_refused_for_that_reason(hue_blin
              shadow=False)
     sc = scene_photo(**p)
     m = measure(sc.image[:, :, ::-1])
-    assert not m.ok
-    assert "too close to them in colour and texture" in m.error, m.error
-    # Lifting the gates shows why: the reading would be off.
+    assert m.ok and m.mode == "right", m.error
+    assert "too close to them in colour and texture" in m.refused_flanks["left"]
+    assert abs(m.right_deg - sc.truth["right_deg"]) < 0.3
+    # Lifting the gates shows why the left one was refused: it would be off.
     lifted = measure(sc.image[:, :, ::-1], limits={"max_scene_rel_rms": 1.0,
                                                    "max_scene_se_deg": 9.0,
                                                    "max_scene_weak_edge": 1.0})
     assert lifted.ok, lifted.error
-    err = max(abs(lifted.left_deg - sc.truth["left_deg"]),
-              abs(lifted.right_deg - sc.truth["right_deg"]))
-    assert err > 1.0
+    assert abs(lifted.left_deg - sc.truth["left_deg"]) > 1.0
 
 
 def test_a_heap_near_the_tables_gray_is_traced_by_its_hue(hide_hue):
@@ -131,27 +132,36 @@ def test_an_outline_that_barely_stands_out_is_refused_not_reported_degrees_off(
 
 
 def test_an_outline_mostly_faint_or_left_out_is_refused(assert_flank_refused, hue_blind):
-    # Pepper on pine, 8 deg above the table (seed 4236, an unseen draw): along the left
-    # flank's lower half the heap is of the table's colour. 22 % of the window barely steps
-    # up from the table, 40 % left the line and was left out; neither alone passes its
-    # limit of 30 %, and the line through what remains came out 2.2 deg off with ok: true.
-    # Together they are 40 % of the window not traced: refused, the right flank stands alone.
-    sc = scene_photo(**random_scene(4236, "bench"))
+    # Lentil on oak, 7 deg above the table (seed 4210, an unseen draw): along the left
+    # flank's lower half the heap is of the table's colour. 37 % of the window barely steps
+    # up from the table and 38 % left the line and was left out; together 60 % of the window
+    # is not traced (limit 30 %): refused. The line through what remains is 1.3 deg off.
+    # (Read earlier, seed 4236's 22 % and 40 % were each under the limit alone, and the line
+    # came out 2.2 deg off with ok: true: they count together.)
+    sc = scene_photo(**random_scene(4210, "bench"))
     m = measure(sc.image[:, :, ::-1])
-    assert_flank_refused(m, "left", "was not traced along 40% of its fitted length",
+    assert_flank_refused(m, "left", "was not traced along 60% of its fitted length",
                          sc.truth)
-    assert "left out of the fit) along 40%" in m.refused_flanks["left"]
+    said = m.refused_flanks.get("left", "") if m.ok else m.error
+    assert "less than 3 times their noise along 37%" in said
+    assert "left out of the fit) along 38%" in said
     lifted = measure(sc.image[:, :, ::-1], limits={"max_scene_weak_edge": 1.0})
     assert lifted.ok and lifted.mode == "both"
-    assert abs(lifted.left_deg - sc.truth["left_deg"]) > 2.0
+    assert abs(lifted.left_deg - sc.truth["left_deg"]) > 1.0
 
 
-def test_a_threshold_reading_where_the_bands_hid_the_heap_must_be_as_certain():
-    # Mung on a green mat, 15 deg above it (seed 5115, an unseen draw): the heap is not told
-    # from the mat, and the gray threshold found only its top, above the table's back edge,
-    # standing on that edge. Its flanks' standard errors are 0.75 and 0.77 deg (a heap read
-    # on the table must be within 0.4); reported, they were 2.2 and 2.9 deg off with ok: true.
+def test_a_threshold_reading_where_the_bands_hid_the_heap_must_be_as_certain(hide_hue):
+    # Mung on a green mat, 15 deg above it (seed 5115, an unseen draw). Read with its hue,
+    # the heap's left flank is traced on the table (the right one, lost near the apex, is
+    # refused).
     sc = scene_photo(**random_scene(5115, "bench"))
+    m = measure(sc.image[:, :, ::-1])
+    assert m.ok and m.mode == "left" and abs(m.left_deg - sc.truth["left_deg"]) < 0.3
+    # Without it the heap is not told from the mat, and the gray threshold found only its
+    # top, above the table's back edge, standing on that edge. Its flanks' standard errors
+    # are 0.75 and 0.77 deg (a heap read on the table must be within 0.4); reported, they
+    # were 2.2 and 2.9 deg off with ok: true.
+    hide_hue()
     m = measure(sc.image[:, :, ::-1])
     assert not m.ok
     assert "read by the gray threshold where the heap could not be told" in m.error
@@ -162,16 +172,17 @@ def test_a_threshold_reading_where_the_bands_hid_the_heap_must_be_as_certain():
     assert abs(lifted.right_deg - sc.truth["right_deg"]) > 2.0
 
 
-def test_an_outline_that_leaves_its_angle_uncertain_is_refused(hue_blind):
-    # Soy on pine, 8 deg above the table (seed 3105, outside the test set): seeds of the
-    # table's hue. The outline scatters by only 1.7 % of the heap's height, but in long
-    # swings, so that the angle's standard error is 0.8 deg; reported, it is 1.7 deg off.
-    sc = scene_photo(**random_scene(3105, "bench"))
+def test_an_outline_that_leaves_its_angle_uncertain_is_refused(assert_flank_refused, hue_blind):
+    # Lentil on oak, 9 deg above the table (seed 4037, an unseen draw): along the right
+    # flank the heap is near the table's colour and the outline swings about its line, so
+    # that the angle's standard error is 0.94 deg; reported, it is 2.4 deg off. Refused,
+    # and the left flank (within 0.3 deg) is measured alone.
+    sc = scene_photo(**random_scene(4037, "bench"))
     m = measure(sc.image[:, :, ::-1])
-    assert not m.ok and "its angle is uncertain by" in m.error
+    assert_flank_refused(m, "right", "its angle is uncertain by 0.94 deg", sc.truth)
     lifted = measure(sc.image[:, :, ::-1], limits={"max_scene_se_deg": 9.0})
-    assert lifted.ok and lifted.left_se_deg > 0.7
-    assert abs(lifted.left_deg - sc.truth["left_deg"]) > 1.5
+    assert lifted.ok and lifted.right_se_deg > 0.7
+    assert abs(lifted.right_deg - sc.truth["right_deg"]) > 2.0
 
 
 def test_one_slope_at_a_wall_that_is_not_there_is_read_as_the_heap_on_the_table():
@@ -210,13 +221,14 @@ def test_a_flank_whose_other_one_was_refused_is_measured_alone(results):
 
 
 def test_a_lone_flank_not_traced_more_certainly_than_the_gate_asks_is_refused():
-    # Seed 141: the right flank refused (rms 11 % of the heap's height), the left one
-    # passes the gates for a flank beside another (standard error 0.39 deg, limit 0.4)
-    # but comes out 1.1 deg off: alone it must be certain within 0.3 deg, and is refused.
-    sc = scene_photo(**random_scene(141, "bench"))
+    # Seed 1269 (outside the test set): the right flank refused (rms 8 % of the heap's
+    # height), the left one passes the gates for a flank beside another (standard error
+    # 0.33 deg, limit 0.4) but comes out 1.2 deg off: alone it must be certain within
+    # 0.3 deg, and is refused.
+    sc = scene_photo(**random_scene(1269, "bench"))
     m = measure(sc.image[:, :, ::-1])
     assert not m.ok and "not certain enough to stand for the heap" in m.error
-    assert "poor straight-line fit on the right flank" in m.error
+    assert "the right flank's outline could not be traced cleanly" in m.error
     lifted = measure(sc.image[:, :, ::-1], limits={"max_scene_lone_se_deg": 0.7})
     assert lifted.ok and lifted.mode == "left" and lifted.left_se_deg > 0.3
     assert abs(lifted.left_deg - sc.truth["left_deg"]) > 1.0
@@ -264,16 +276,16 @@ def test_a_line_resting_on_half_its_flank_is_refused(measure_scenes, assert_flan
     # half of its left flank's outline runs off the line and is left out, and the line on
     # the upper half alone came out 2.67 deg off with ok: true. Such a line measures half
     # a flank: the scene reading refuses it and says so, and nothing is reported 2 deg off.
-    # (Its angle is also uncertain by 0.67 deg, which refuses it first since that gate's
+    # (Its angle is also uncertain by 0.84 deg, which refuses it first since that gate's
     # limit is 0.4: lifted here to see this one.)
     ((t, m),) = measure_scenes("shadow", [27], noise=1.0)
-    assert_flank_refused(m, "left", "its angle is uncertain by 0.67 deg", t)
+    assert_flank_refused(m, "left", "its angle is uncertain by 0.84 deg", t)
     sc = scene_photo(**{**random_scene(27, "shadow"), "noise": 1.0})
-    se_lifted = {"max_scene_se_deg": 0.7}
+    se_lifted = {"max_scene_se_deg": 0.9}
     half = measure(sc.image[:, :, ::-1], limits=se_lifted)
     assert_flank_refused(half, "left", "left flank's line rests on only 0% of the points in "
                          "the lower half", t)
-    # With the gate lifted the same reading is the one that was 2.67 deg off.
+    # With the gate lifted the same reading is the one that was 2.67 deg off (3.2 now).
     # (the stretch left out is more than 30 % of the window, which the untraced gate
     # refuses too: lifted with it)
     lifted = measure(sc.image[:, :, ::-1], limits={**se_lifted, "min_scene_half_fitted": 0.0,
@@ -290,7 +302,8 @@ def test_a_camera_with_little_noise_gets_no_angle_two_degrees_off_with_ok_true(m
     # With less sensor noise than the sets draw (1 gray level, not 1.5-5), bench seed 102's
     # right flank, whose rim grains are of the table's colour, is traced 2-3 px inside the
     # heap without its hue; at the standard-error limit of 0.7 deg it came out 2.02 deg off
-    # with ok: true.
+    # with ok: true. (Its outline now left its line along 28 % and is refused as not
+    # traced; at that limit and with that gate lifted it is 1.9 deg off.)
     def bad():
         out = []
         for kind, seed in (("shadow", 27), ("bench", 102)):
@@ -305,8 +318,9 @@ def test_a_camera_with_little_noise_gets_no_angle_two_degrees_off_with_ok_true(m
     assert not found
     assert m.right_deg is None   # (seed 102's right flank: uncertain by over 0.4 deg)
     sc = scene_photo(**{**random_scene(102, "bench"), "noise": 1.0})
-    old = measure(sc.image[:, :, ::-1], limits={"max_scene_se_deg": 0.7})
-    assert old.ok and abs(old.right_deg - t["right_deg"]) > 2.0
+    old = measure(sc.image[:, :, ::-1], limits={"max_scene_se_deg": 0.7,
+                                                "max_scene_weak_edge": 1.0})
+    assert old.ok and abs(old.right_deg - t["right_deg"]) > 1.5
 
 
 def test_roll_comes_from_the_table_edges_not_a_checked_cloth(results):
@@ -338,21 +352,23 @@ def test_the_top_and_the_bottom_of_a_face_are_not_paired_across_the_picture(meas
 def test_a_flank_bent_by_an_outline_lost_on_part_of_it_is_refused(measure_scenes,
                                                                   assert_flank_refused,
                                                                   hue_blind):
-    # Bench seeds 1240 and 2112 (unseen draws): part of the right flank's outline is traced
-    # on the table beside it (a shadow's rim), so its halves differ by 12-14 deg, and the
-    # line through the whole came out 2.2-2.5 deg off with ok: true (a warning said curved).
-    # (2112's outline is also lost near the apex, and 1240's angle is uncertain by 0.68 deg,
-    # which refuse them first: those gates are lifted here to see this one.)
-    upper_lifted = {"min_scene_upper_fitted": 0.0, "max_scene_se_deg": 0.7}
-    for (t, m), seed in zip(measure_scenes("bench", [1240, 2112]), (1240, 2112), strict=True):
-        assert m.right_deg is None, seed
+    # Bench seeds 1236 and 2112 (unseen draws): part of a flank's outline is traced on the
+    # table beside it, so its halves differ by 13-19 deg, and the line through the whole is
+    # 2.6-10 deg off (read earlier, seeds 1240 and 2112 came out 2.2-2.5 deg off with ok:
+    # true, a warning saying curved). Each is refused by other gates first (its rms, its
+    # upper half left out): those are lifted here to see this one.
+    others = {"max_scene_rel_rms": 1.0, "max_scene_se_deg": 9.0, "max_scene_weak_edge": 1.0,
+              "min_scene_half_fitted": 0.0, "min_scene_upper_fitted": 0.0,
+              "max_scene_lone_se_deg": 99.0}
+    for (t, m), seed, side in zip(measure_scenes("bench", [1236, 2112]), (1236, 2112),
+                                  ("left", "right"), strict=True):
+        assert getattr(m, f"{side}_deg") is None, seed
         sc = scene_photo(**random_scene(seed, "bench"))
-        bend = measure(sc.image[:, :, ::-1], limits=upper_lifted)
-        assert_flank_refused(bend, "right", "right flank's outline bends by", t)
-        lifted = measure(sc.image[:, :, ::-1], limits={**upper_lifted, "max_scene_bend_deg": 90.0,
-                                                       "max_scene_weak_edge": 1.0})
-        assert lifted.ok and lifted.flanks["right"].curved, seed
-        assert abs(lifted.right_deg - t["right_deg"]) > 2.0, seed
+        bend = measure(sc.image[:, :, ::-1], limits=others)
+        assert_flank_refused(bend, side, f"{side} flank's outline bends by", t)
+        lifted = measure(sc.image[:, :, ::-1], limits={**others, "max_scene_bend_deg": 90.0})
+        assert lifted.ok and lifted.flanks[side].curved, seed
+        assert abs(getattr(lifted, f"{side}_deg") - t[f"{side}_deg"]) > 2.0, seed
 
 
 def test_the_heap_is_found_on_the_table_not_at_its_front_edge(results):
@@ -471,6 +487,48 @@ def test_refined_edge_does_not_move_with_the_contrast_along_a_flank():
     on_wall = true < 180
     assert abs(np.median((y - true)[on_wall]) - np.median((y - true)[~on_wall])) < 0.1
     assert abs(np.median(y - true)) < 0.3
+
+
+def _colour_step_scene(h=300, w=400, y0=60.0, slope=0.5, table_row=180.0, noise=3.0, seed=0):
+    """A dark heap below a straight edge against a light wall above ``table_row`` and a
+    table of nearly its colour below (BGR, exact coverage, 1 px blur, sensor noise).
+
+    Returns the evidence (residual norm over its noise, as a scene reads it), the
+    residual from the background, its noise and the line ``(y0, slope)``.
+    """
+    rng = np.random.default_rng(seed)
+    ys, xs = np.mgrid[0:h, 0:w].astype(float)
+    wall, table = np.array([210.0, 212.0, 215.0]), np.array([92.0, 146.0, 190.0])
+    heap_wall, heap_table = np.array([60.0, 100.0, 130.0]), np.array([80.0, 134.0, 174.0])
+    upper = (ys < table_row)[..., None]
+    bg = np.where(upper, wall, table)
+    heap = np.where(upper, heap_wall, heap_table)
+    cover = np.clip(ys + 0.5 - (y0 + slope * xs), 0.0, 1.0)[..., None]
+    img = cv2.GaussianBlur((bg + (heap - bg) * cover).astype(np.float32), (0, 0), 1.0)
+    img = img + rng.normal(0, noise, img.shape).astype(np.float32)
+    res = img - bg.astype(np.float32)
+    n = float(np.median(np.linalg.norm(rng.normal(0, noise, (5000, 3)), axis=1)))
+    return (np.linalg.norm(res, axis=2) / n).astype(np.float32), res, n, (y0, slope)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_edge_placed_by_colour_does_not_move_where_the_heap_nears_the_tables_colour(seed):
+    # Against the wall the heap stands out 50 times the noise, against the table 8 times.
+    # The norm of a noisy residual does not rise linearly with the heap's share of a
+    # pixel, so its half-way crossing lay 0.2-0.25 px further inside against the table
+    # than against the wall (a tilt of a flank crossing both). The colour, projected on
+    # the step between the levels either side, mixes linearly: the same place on both.
+    from reposekit.imaging.scene import refine_profile
+
+    ev, res, noise, (y0, slope) = _colour_step_scene(seed=seed)
+    x = np.arange(40, 360).astype(float)
+    true = y0 + slope * x
+    coarse = true - 6 + 4 * (np.sin(x / 9.0) > 0.7)
+    y = refine_profile(x, coarse, ev, 3.0, residual=res, residual_noise=noise)
+    on_wall = true < 180
+    off = y - true
+    assert abs(np.median(off[on_wall]) - np.median(off[~on_wall])) < 0.1
+    assert abs(np.median(off)) < 0.1
 
 
 def test_front_edge_is_not_a_line_of_the_tables_pattern_under_the_heap():

@@ -69,13 +69,13 @@ def test_flank_errors_worst_within_acceptance(results):
 def test_antisymmetric_part_stays_bounded(results):
     # What holds today (see the xfail below for the issue's bound).
     e = _errors(results)
-    assert np.nanmax(np.abs(e[:, 0] - e[:, 1]) / 2) <= 0.55
+    assert np.nanmax(np.abs(e[:, 0] - e[:, 1]) / 2) <= 0.45
 
 
 @pytest.mark.xfail(strict=True, reason="issue 16 bound not met: worst antisymmetric error "
-                   "0.44 deg (seed 57). The base no longer tilts (roll within 0.2 deg of the "
-                   "table's); what is left is each flank's own error, and the heaps' exact "
-                   "outlines fitted over the same window give 0.27 already")
+                   "0.39 deg (seed 29). The base no longer tilts (roll within 0.2 deg of the "
+                   "table's); what is left is each flank's own error, and the same heaps in "
+                   "ideal contrast, read by measure over the same window, give 0.26 already")
 def test_shadow_does_not_tilt_the_flanks_apart(results):
     # A tilted base shows as opposite errors on the two flanks (left - right) / 2.
     e = _errors(results)
@@ -138,17 +138,18 @@ def test_an_outline_broken_on_one_side_is_refused_not_read_as_a_slope_at_a_wall(
     assert abs(one.right_deg - t["right_deg"]) < 1.0
 
 
-def test_a_stretch_of_outline_left_out_of_the_fit_is_said_and_drawn(results):
-    # Seed 42: where the right flank crosses the table's back edge the outline climbs
-    # that edge for a few grains. The stretch is left out of the fit, said, and drawn.
+def test_a_stretch_of_outline_left_out_of_the_fit_is_said_and_drawn(measure_scenes):
+    # Seed 1005 (an unseen draw): near the right toe, where the cast shadow meets it, the
+    # outline runs along the shadow's rim for a few grains. The stretch is left out of the
+    # fit, said, and drawn.
     from reposekit.imaging.overlay import draw_overlay
 
-    t, m = results[list(SEEDS).index(42)]
+    ((t, m),) = measure_scenes("shadow", [1005])
     assert m.ok and abs(m.right_deg - t["right_deg"]) < 0.5
     runs = m.flanks["right"].left_out_px
     assert runs and all(len(r) >= 5 for r in runs)
     assert any("of the right flank's fitted outline was left out" in w for w in m.warnings)
-    sc = scene_photo(**random_scene(42, "shadow"))
+    sc = scene_photo(**random_scene(1005, "shadow"))
     ov = draw_overlay(sc.image, m)
     x, y = (int(round(v)) for v in runs[0][len(runs[0]) // 2])
     patch = ov[y - 1:y + 2, x - 1:x + 2].reshape(-1, 3).astype(int)
@@ -169,26 +170,22 @@ def test_a_table_of_the_walls_colour_seen_from_just_above_is_read_on_its_one_edg
     assert abs(m.left_deg - t["left_deg"]) < 0.5 and abs(m.right_deg - t["right_deg"]) < 0.5
 
 
-def test_a_flank_whose_outline_was_lost_near_the_apex_is_refused(measure_scenes,
-                                                                 assert_flank_refused,
+def test_a_flank_whose_outline_was_lost_near_the_apex_is_refused(assert_flank_refused,
                                                                  hue_blind):
-    # Shadow seed 1379 (an unseen draw): near the apex the left flank's outline ran up into
-    # the wall, and more than half of the upper half of its window was left out of the fit;
-    # the line through what remained came out 4.2 deg off with ok: true. Of 1990 flanks
-    # measured in 1170 generated scenes no other keeps less than half of that half.
-    sc = scene_photo(**random_scene(1379, "shadow"))
+    # Wheat on oak seen from 19 deg above (bench seed 4163, an unseen draw): near the apex
+    # the left flank's outline leaves its line, and 54 % of the upper half of its window is
+    # left out of the fit. The line through what remains is 0.9 deg off. (Read earlier,
+    # shadow seed 1379's line on such an outline came out 4.2 deg off with ok: true.)
+    sc = scene_photo(**random_scene(4163, "bench"))
     t = sc.truth
-    # (its angle is also uncertain by 0.49 deg, which the standard-error gate refuses:
-    # lifted to its former 0.5 to see this gate)
-    m = measure(sc.image[:, :, ::-1], limits={"max_scene_se_deg": 0.5})
+    m = measure(sc.image[:, :, ::-1])
     assert_flank_refused(m, "left", "upper half of its fitted window", t)
-    # (the stretches left out are also 39 % of the window, which the untraced gate refuses:
-    # lifted too, to see the line)
+    # (the stretches left out and the faint ones are also 43 % of the window, which the
+    # untraced gate refuses: lifted too, to see the line)
     lifted = measure(sc.image[:, :, ::-1], limits={"min_scene_upper_fitted": 0.0,
-                                                   "max_scene_weak_edge": 1.0,
-                                                   "max_scene_se_deg": 0.5})
+                                                   "max_scene_weak_edge": 1.0})
     assert lifted.ok and lifted.flanks["left"].fitted_share[1] < 0.5
-    assert abs(lifted.left_deg - t["left_deg"]) > 2.0
+    assert abs(lifted.left_deg - t["left_deg"]) > 0.6
 
 
 def test_an_unseen_shadow_scene_gets_no_angle_two_degrees_off_with_ok_true(

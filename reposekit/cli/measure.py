@@ -20,7 +20,7 @@ def add_measure_options(p: argparse.ArgumentParser) -> None:
                    help="heap darker or lighter than the background (default: auto)")
     g.add_argument("--fit-range", default="auto", metavar="LO,HI",
                    help="heights of each flank fitted, fractions toe..apex (default auto: "
-                        "0.2,0.8 above a base line, 0.12,0.9 on a bench scene's straight "
+                        "0.2,0.8 above a base line, 0.06,0.9 on a bench scene's straight "
                         "flanks)")
     g.add_argument("--window", choices=("fixed", "search"), default="fixed",
                    help="fixed: use --fit-range; search: the window of best straight fit")

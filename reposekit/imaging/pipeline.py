@@ -34,9 +34,11 @@ __all__ = ["measure", "measure_image", "validate_options", "DEFAULTS", "FIT_RANG
 #: straight part reaches down to it: the fit then takes more of it, which cuts the
 #: error the grains along the outline leave in the slope by a third (exact outlines of
 #: heaps with grains of 0.5-0.9 % of the width: 0.17-0.19 deg mean, 0.7-0.9 deg worst
-#: over 60 % of the height; 0.11-0.14 and 0.6 over 78 %), stopping short of the
-#: rounded apex.
-FIT_RANGE = {"base line": (0.2, 0.8), "straight flank": (0.12, 0.9)}
+#: over 60 % of the height; 0.11-0.14 and 0.6 over 78 %; 0.11 and 0.33 over 84 %,
+#: shadow scenes 0-59 in ideal contrast), stopping short of the rounded apex. Below
+#: 6 % of the height the toe's own uncertainty (a few % of the flank) would bring in
+#: the footprint's curve.
+FIT_RANGE = {"base line": (0.2, 0.8), "straight flank": (0.06, 0.9)}
 
 DEFAULTS = {
     "threshold": "otsu", "polarity": "auto", "fit_range": "auto", "window": "fixed",
@@ -119,7 +121,7 @@ def measure(source, **options) -> Measurement:
     fit_range : (float, float) or "auto", default "auto"
         Heights of each flank fitted, as fractions from its toe to the apex.
         ``"auto"`` takes :data:`FIT_RANGE` of the reading: (0.2, 0.8) where the toe
-        is where the contour meets the base line (grains roll out there), (0.12, 0.9)
+        is where the contour meets the base line (grains roll out there), (0.06, 0.9)
         where it is where the outline leaves its straight line (a heap read standing
         on the level edges of a bench scene).
     window : {"fixed", "search"}, default "fixed"
@@ -496,7 +498,8 @@ def _read_scene(color, edges, roll_ref, o, limits, px) -> _Reading:
     # A provisional base along the level edges through the ends of the upper contour
     # (where the heap's outline meets the table at its sides).
     x, y = upper_profile(region.mask)
-    y, step = refine_profile(x, y, classes.evidence, classes.grain_px, return_step=True)
+    y, step = refine_profile(x, y, classes.evidence, classes.grain_px, return_step=True,
+                             residual=classes.residual, residual_noise=classes.residual_noise)
     probe = BaseLine(0.0, 0.0, roll_ref, "level edges")
     pu, pv = probe.to_base(x, y)
     n_end = max(2, int(0.05 * x.size))

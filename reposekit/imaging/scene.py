@@ -236,6 +236,10 @@ class SceneClasses:
     shadow_fraction: float
     evidence: np.ndarray | None = field(default=None, repr=False)
     grain_px: float = 1.0
+    #: The image minus the background model, both at 1 px blur (H x W x channels), and
+    #: the margins' median of its norm: what the contour's final placement projects.
+    residual: np.ndarray | None = field(default=None, repr=False)
+    residual_noise: float = 1.0
 
 
 def _model(sig_l, sig_r, xl, xr, h, w, slope):
@@ -369,7 +373,8 @@ def segment_scene(img: np.ndarray, edges: list[LevelEdge], roll_deg: float,
         dc = _chromaticity_distance(sharp, sharp_model)
         evidence = evidence + dc / (CHROMA_FLOOR + margins_median(dc))
     return SceneClasses(label, heap, shadow, float(shadow.sum()) / n_diff,
-                        evidence=evidence, grain_px=g)
+                        evidence=evidence, grain_px=g, residual=sharp - sharp_model,
+                        residual_noise=noise)
 
 
 def _chromaticity_distance(img: np.ndarray, model: np.ndarray) -> np.ndarray:
@@ -412,7 +417,8 @@ def _front_edge(differs: np.ndarray, edges: list[LevelEdge], g: float, x0: int, 
 
 
 def refine_profile(x: np.ndarray, y: np.ndarray, evidence: np.ndarray, grain_px: float,
-                   *, return_step: bool = False):
+                   *, residual: np.ndarray | None = None, residual_noise: float = 1.0,
+                   return_step: bool = False):
     """Rows of the upper contour where the scene stops matching the background model.
 
     The region was found on a smoothed image at a fixed threshold: its boundary lies
@@ -429,8 +435,12 @@ def refine_profile(x: np.ndarray, y: np.ndarray, evidence: np.ndarray, grain_px:
     *up from the background level*, the one of largest ratio between the evidence below
     and above it (a larger step further inside, where the heap stands out more from the
     table than from the wall, is not the edge), placed where the profile crosses half
-    way between the levels just above and just below it (a blurred step's centre,
-    whatever its contrast), those levels read again clear of the blurred step.
+    way between the levels just above and just below it (a blurred step's centre),
+    those levels read again clear of the blurred step. With ``residual`` (the image
+    minus the background model, H x W x channels, its norm's noise ``residual_noise``)
+    each column's row is then placed where the colour is half way between those
+    levels (see :func:`_colour_crossing`): the evidence does not rise linearly across
+    an edge, and its half-way point moves with the contrast.
 
     Returns the refined rows, and with ``return_step`` also each column's step (the
     level below the edge minus the level above it, in ``evidence`` units): where it is
@@ -468,13 +478,62 @@ def refine_profile(x: np.ndarray, y: np.ndarray, evidence: np.ndarray, grain_px:
     gap = 2  # (the nearest sample 3 px above the crossing and 2 px below it)
     for _ in range(2):
         k0 = np.clip(np.round(pos).astype(int), gap + m, ks.size - gap - m)
-        above = (cs[rows, k0 - gap] - cs[rows, k0 - gap - m]) / m
-        below = (cs[rows, k0 + gap + m] - cs[rows, k0 + gap]) / m
+        above, below = _levels_clear_of(cs, k0, gap, m)
         pos = _half_crossing(prof, k0, 0.5 * (above + below), gap + 1, fallback=pos)
+    if residual is not None:
+        pos = _colour_crossing(residual, residual_noise, mx, my, pos, m, gap, c)
     y_edge = (ref + ks[0] + pos).astype(float)
     if return_step:
         return y_edge, (below - above).astype(float)
     return y_edge
+
+
+def _colour_crossing(residual, noise, mx, my, pos, m, gap, c):
+    """Each column's edge where the colour is half way from the background's to the heap's.
+
+    The evidence is not linear in the heap's share of a pixel: the norm of a noisy
+    residual stays near the noise until the heap's share outgrows it, the chromaticity
+    of a mixture moves unevenly, and the roughness of a window reaches past an edge.
+    So its half-way crossing (``pos``) moves with the contrast by a few tenths of a
+    pixel, inward or outward, and a flank whose contrast changes along it (its lit
+    side, the wall above the table) tilts. The colour itself mixes linearly across a
+    blurred edge: the residual from the background model (sampled on the grid ``mx``,
+    ``my`` and averaged over ``2 c + 1`` columns like the evidence), projected on the
+    step between its levels read clear of the edge on either side, goes from 0 to 1
+    whatever the contrast, and its noise averages out. Where that step is under 3 times
+    the pixels' ``noise`` (a heap told from the table by its texture alone), or the
+    crossing lies over a pixel from ``pos`` (a band boundary of the background just
+    beside the edge, which the levels straddle), the column keeps ``pos``.
+    """
+    from scipy.ndimage import uniform_filter1d
+
+    res = np.ascontiguousarray(residual, np.float32)
+    res = res.reshape(res.shape[0], res.shape[1], -1)
+    d = np.stack([cv2.remap(np.ascontiguousarray(res[..., k]), mx, my, cv2.INTER_LINEAR,
+                            borderMode=cv2.BORDER_REPLICATE) for k in range(res.shape[2])],
+                 axis=-1)
+    d = uniform_filter1d(d, 2 * c + 1, axis=0, mode="nearest")
+    cs = np.concatenate([np.zeros_like(d[:, :1]), np.cumsum(d, axis=1)], axis=1)
+    out = pos
+    for _ in range(2):
+        k0 = np.clip(np.round(out).astype(int), gap + m, d.shape[1] - gap - m)
+        above, below = _levels_clear_of(cs, k0, gap, m)
+        step = below - above
+        size = np.linalg.norm(step, axis=1)
+        share = np.einsum("rkc,rc->rk", d - above[:, None, :], step) / np.maximum(
+            size, 1e-6)[:, None] ** 2
+        half = _half_crossing(share, k0, np.full(k0.size, 0.5), gap + 1, fallback=out)
+        out = np.where((size > 3.0 * noise) & (np.abs(half - pos) <= 1.0), half, pos)
+    return out
+
+
+def _levels_clear_of(cs: np.ndarray, k0: np.ndarray, gap: int, m: int):
+    """Mean levels over ``m`` samples above and below index ``k0``, ``gap`` clear of it,
+    of each row of a profile given by its cumulative sums ``cs`` (leading zero column)."""
+    rows = np.arange(k0.size)
+    above = (cs[rows, k0 - gap] - cs[rows, k0 - gap - m]) / m
+    below = (cs[rows, k0 + gap + m] - cs[rows, k0 + gap]) / m
+    return above, below
 
 
 def _half_crossing(prof: np.ndarray, b: np.ndarray, half: np.ndarray, reach: int,
