@@ -155,7 +155,8 @@ def assert_flank_refused():
 def hide_hue(monkeypatch):
     """A call that makes ``measure`` read bench scenes without the chromaticity term of the
     contour's evidence (colour distance and roughness alone), as it read them before it had
-    one; for the rest of the test."""
+    one; for the rest of the test. (The row's last placement, where the colour is half way
+    from the table's to the heap's, still sees their colours whole.)"""
     from reposekit.imaging import scene
 
     return lambda: monkeypatch.setattr(scene, "CHROMA_FLOOR", float("inf"))

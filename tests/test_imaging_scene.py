@@ -432,24 +432,32 @@ def test_perspective_correction_recovers_the_cone_angle(elev):
     assert abs(float(cone_angle_from_silhouette(m.mean_deg, elev)) - 36.0) < 1.0
 
 
+def _flank_image(h, w, slope, y0, table_row, wall, table, heap_on_wall, heap_on_table, blur,
+                 noise, rng):
+    """One straight flank: above the line ``y = y0 + slope x`` the background (``wall``
+    above the row ``table_row``, ``table`` below it), the heap below the line (levels, or
+    colours of any number of channels), exact coverage, the optical blur, sensor noise.
+    Returns the image and the background without the heap."""
+    ys, xs = np.mgrid[0:h, 0:w].astype(float)
+    levels = [np.asarray(v, float) for v in (wall, table, heap_on_wall, heap_on_table)]
+    upper = ys < table_row
+    if levels[0].ndim:   # (colours: a channel axis)
+        ys, xs, upper = ys[..., None], xs[..., None], upper[..., None]
+    bg = np.where(upper, levels[0], levels[1])
+    heap = np.where(upper, levels[2], levels[3])
+    cover = np.clip(ys + 0.5 - (y0 + slope * xs), 0.0, 1.0)
+    img = cv2.GaussianBlur((bg + (heap - bg) * cover).astype(np.float32), (0, 0), blur)
+    return (img + rng.normal(0, noise, img.shape)).astype(np.float32), bg.astype(np.float32)
+
+
 def _step_scene(h=360, w=400, slope=0.7, y0=40.0, wall=1.0, table_row=180, table=3.0,
                 heap_on_wall=12.0, heap_on_table=30.0, blur=1.5, seed=0):
-    """An evidence map (as :func:`segment_scene` gives it) of one straight flank.
-
-    Above the line ``y = y0 + slope x`` the background (level ``wall`` above the row
-    ``table_row``, ``table`` below it), the heap below the line (standing out more from
-    the table than from the wall), blurred, with noise; returns the map and the line.
-    """
-    rng = np.random.default_rng(seed)
-    ys, xs = np.mgrid[0:h, 0:w].astype(float)
-    line = y0 + slope * xs
-    bg = np.where(ys < table_row, wall, table)
-    heap = np.where(ys < table_row, heap_on_wall, heap_on_table)
-    # Exact coverage of each pixel by the heap, then the optical blur.
-    cover = np.clip(ys + 0.5 - line, 0.0, 1.0)
-    ev = bg + (heap - bg) * cover
-    ev = cv2.GaussianBlur(ev.astype(np.float32), (0, 0), blur)
-    return (ev + rng.normal(0, 0.3, ev.shape)).astype(np.float32), (y0, slope)
+    """An evidence map (as :func:`segment_scene` gives it) of one straight flank
+    (:func:`_flank_image`: the heap standing out more from the table than from the wall,
+    noise 0.3); returns the map and the line."""
+    ev, _ = _flank_image(h, w, slope, y0, table_row, wall, table, heap_on_wall,
+                         heap_on_table, blur, 0.3, np.random.default_rng(seed))
+    return ev, (y0, slope)
 
 
 def test_refine_profile_finds_the_edge_from_a_boundary_several_grains_off():
@@ -491,22 +499,16 @@ def test_refined_edge_does_not_move_with_the_contrast_along_a_flank():
 
 def _colour_step_scene(h=300, w=400, y0=60.0, slope=0.5, table_row=180.0, noise=3.0, seed=0):
     """A dark heap below a straight edge against a light wall above ``table_row`` and a
-    table of nearly its colour below (BGR, exact coverage, 1 px blur, sensor noise).
+    table of nearly its colour below (BGR, :func:`_flank_image` at 1 px blur).
 
     Returns the evidence (residual norm over its noise, as a scene reads it), the
     residual from the background, its noise and the line ``(y0, slope)``.
     """
     rng = np.random.default_rng(seed)
-    ys, xs = np.mgrid[0:h, 0:w].astype(float)
-    wall, table = np.array([210.0, 212.0, 215.0]), np.array([92.0, 146.0, 190.0])
-    heap_wall, heap_table = np.array([60.0, 100.0, 130.0]), np.array([80.0, 134.0, 174.0])
-    upper = (ys < table_row)[..., None]
-    bg = np.where(upper, wall, table)
-    heap = np.where(upper, heap_wall, heap_table)
-    cover = np.clip(ys + 0.5 - (y0 + slope * xs), 0.0, 1.0)[..., None]
-    img = cv2.GaussianBlur((bg + (heap - bg) * cover).astype(np.float32), (0, 0), 1.0)
-    img = img + rng.normal(0, noise, img.shape).astype(np.float32)
-    res = img - bg.astype(np.float32)
+    img, bg = _flank_image(h, w, slope, y0, table_row, (210.0, 212.0, 215.0),
+                           (92.0, 146.0, 190.0), (60.0, 100.0, 130.0), (80.0, 134.0, 174.0),
+                           1.0, noise, rng)
+    res = img - bg
     n = float(np.median(np.linalg.norm(rng.normal(0, noise, (5000, 3)), axis=1)))
     return (np.linalg.norm(res, axis=2) / n).astype(np.float32), res, n, (y0, slope)
 

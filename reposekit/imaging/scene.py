@@ -363,7 +363,8 @@ def segment_scene(img: np.ndarray, edges: list[LevelEdge], roll_deg: float,
     def margins_median(a):
         return float(np.median(np.concatenate([a[:, a0:a1].ravel(), a[:, b0:b1].ravel()])))
 
-    d_sharp = np.linalg.norm(sharp - sharp_model, axis=2)
+    residual = sharp - sharp_model
+    d_sharp = np.linalg.norm(residual, axis=2)
     noise = margins_median(d_sharp) + 0.5
     evidence = d_sharp / noise + np.log2(np.maximum(tex_ratio, 1.0))
     if nc == 3:
@@ -373,7 +374,7 @@ def segment_scene(img: np.ndarray, edges: list[LevelEdge], roll_deg: float,
         dc = _chromaticity_distance(sharp, sharp_model)
         evidence = evidence + dc / (CHROMA_FLOOR + margins_median(dc))
     return SceneClasses(label, heap, shadow, float(shadow.sum()) / n_diff,
-                        evidence=evidence, grain_px=g, residual=sharp - sharp_model,
+                        evidence=evidence, grain_px=g, residual=residual,
                         residual_noise=noise)
 
 
@@ -458,10 +459,7 @@ def refine_profile(x: np.ndarray, y: np.ndarray, evidence: np.ndarray, grain_px:
     ks = np.arange(-reach - m, reach + m + 1)
     mx = np.repeat(np.asarray(x, np.float32)[:, None], ks.size, axis=1)
     my = (ref[:, None] + ks[None, :]).astype(np.float32)
-    prof = cv2.remap(np.ascontiguousarray(evidence, np.float32), mx, my, cv2.INTER_LINEAR,
-                     borderMode=cv2.BORDER_REPLICATE)
-    prof = uniform_filter1d(prof, 2 * c + 1, axis=0, mode="nearest")
-    cs = np.concatenate([np.zeros((prof.shape[0], 1)), np.cumsum(prof, axis=1)], axis=1)
+    prof, cs = _profiles_along(evidence, mx, my, c)
     i = np.arange(m, ks.size - m + 1)
     below = (cs[:, i + m] - cs[:, i]) / m
     above = (cs[:, i] - cs[:, i - m]) / m
@@ -505,15 +503,8 @@ def _colour_crossing(residual, noise, mx, my, pos, m, gap, c):
     crossing lies over a pixel from ``pos`` (a band boundary of the background just
     beside the edge, which the levels straddle), the column keeps ``pos``.
     """
-    from scipy.ndimage import uniform_filter1d
-
-    res = np.ascontiguousarray(residual, np.float32)
-    res = res.reshape(res.shape[0], res.shape[1], -1)
-    d = np.stack([cv2.remap(np.ascontiguousarray(res[..., k]), mx, my, cv2.INTER_LINEAR,
-                            borderMode=cv2.BORDER_REPLICATE) for k in range(res.shape[2])],
-                 axis=-1)
-    d = uniform_filter1d(d, 2 * c + 1, axis=0, mode="nearest")
-    cs = np.concatenate([np.zeros_like(d[:, :1]), np.cumsum(d, axis=1)], axis=1)
+    res = np.asarray(residual)
+    d, cs = _profiles_along(res.reshape(res.shape[0], res.shape[1], -1), mx, my, c)
     out = pos
     for _ in range(2):
         k0 = np.clip(np.round(out).astype(int), gap + m, d.shape[1] - gap - m)
@@ -525,6 +516,24 @@ def _colour_crossing(residual, noise, mx, my, pos, m, gap, c):
         half = _half_crossing(share, k0, np.full(k0.size, 0.5), gap + 1, fallback=out)
         out = np.where((size > 3.0 * noise) & (np.abs(half - pos) <= 1.0), half, pos)
     return out
+
+
+def _profiles_along(image: np.ndarray, mx: np.ndarray, my: np.ndarray, c: int):
+    """``image`` (H x W, or H x W x channels) sampled on the grid ``mx``, ``my`` (a row of
+    samples across the edge per column), each row averaged with its ``c`` neighbours on
+    either side, and the cumulative sums across the edge (a leading zero column)."""
+    from scipy.ndimage import uniform_filter1d
+
+    img = np.ascontiguousarray(image, np.float32)
+    chans = [img] if img.ndim == 2 else [np.ascontiguousarray(img[..., k])
+                                          for k in range(img.shape[2])]
+    prof = np.stack([cv2.remap(ch, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+                     for ch in chans], axis=-1)
+    prof = uniform_filter1d(prof[..., 0] if img.ndim == 2 else prof, 2 * c + 1, axis=0,
+                            mode="nearest")
+    cs = np.concatenate([np.zeros((prof.shape[0], 1) + prof.shape[2:]),
+                         np.cumsum(prof, axis=1)], axis=1)
+    return prof, cs
 
 
 def _levels_clear_of(cs: np.ndarray, k0: np.ndarray, gap: int, m: int):
