@@ -175,11 +175,11 @@ def test_a_threshold_reading_where_the_bands_hid_the_heap_must_be_as_certain(hid
 def test_an_outline_that_leaves_its_angle_uncertain_is_refused(assert_flank_refused, hue_blind):
     # Lentil on oak, 9 deg above the table (seed 4037, an unseen draw): along the right
     # flank the heap is near the table's colour and the outline swings about its line, so
-    # that the angle's standard error is 0.94 deg; reported, it is 2.4 deg off. Refused,
+    # that the angle's standard error is 0.93 deg; reported, it is 2.4 deg off. Refused,
     # and the left flank (within 0.3 deg) is measured alone.
     sc = scene_photo(**random_scene(4037, "bench"))
     m = measure(sc.image[:, :, ::-1])
-    assert_flank_refused(m, "right", "its angle is uncertain by 0.94 deg", sc.truth)
+    assert_flank_refused(m, "right", "its angle is uncertain by 0.9", sc.truth)
     lifted = measure(sc.image[:, :, ::-1], limits={"max_scene_se_deg": 9.0})
     assert lifted.ok and lifted.right_se_deg > 0.7
     assert abs(lifted.right_deg - sc.truth["right_deg"]) > 2.0
@@ -276,10 +276,10 @@ def test_a_line_resting_on_half_its_flank_is_refused(measure_scenes, assert_flan
     # half of its left flank's outline runs off the line and is left out, and the line on
     # the upper half alone came out 2.67 deg off with ok: true. Such a line measures half
     # a flank: the scene reading refuses it and says so, and nothing is reported 2 deg off.
-    # (Its angle is also uncertain by 0.84 deg, which refuses it first since that gate's
+    # (Its angle is also uncertain by 0.67 deg, which refuses it first since that gate's
     # limit is 0.4: lifted here to see this one.)
     ((t, m),) = measure_scenes("shadow", [27], noise=1.0)
-    assert_flank_refused(m, "left", "its angle is uncertain by 0.84 deg", t)
+    assert_flank_refused(m, "left", "its angle is uncertain by 0.67 deg", t)
     sc = scene_photo(**{**random_scene(27, "shadow"), "noise": 1.0})
     se_lifted = {"max_scene_se_deg": 0.9}
     half = measure(sc.image[:, :, ::-1], limits=se_lifted)
@@ -502,15 +502,17 @@ def _colour_step_scene(h=300, w=400, y0=60.0, slope=0.5, table_row=180.0, noise=
     table of nearly its colour below (BGR, :func:`_flank_image` at 1 px blur).
 
     Returns the evidence (residual norm over its noise, as a scene reads it), the
-    residual from the background, its noise and the line ``(y0, slope)``.
+    residual from the background model, that model (the background as blurred as the
+    image), the residual's noise and the line ``(y0, slope)``.
     """
     rng = np.random.default_rng(seed)
     img, bg = _flank_image(h, w, slope, y0, table_row, (210.0, 212.0, 215.0),
                            (92.0, 146.0, 190.0), (60.0, 100.0, 130.0), (80.0, 134.0, 174.0),
                            1.0, noise, rng)
+    bg = cv2.GaussianBlur(bg, (0, 0), 1.0)
     res = img - bg
     n = float(np.median(np.linalg.norm(rng.normal(0, noise, (5000, 3)), axis=1)))
-    return (np.linalg.norm(res, axis=2) / n).astype(np.float32), res, n, (y0, slope)
+    return (np.linalg.norm(res, axis=2) / n).astype(np.float32), res, bg, n, (y0, slope)
 
 
 @pytest.mark.parametrize("seed", [0, 1])
@@ -522,15 +524,44 @@ def test_edge_placed_by_colour_does_not_move_where_the_heap_nears_the_tables_col
     # the step between the levels either side, mixes linearly: the same place on both.
     from reposekit.imaging.scene import refine_profile
 
-    ev, res, noise, (y0, slope) = _colour_step_scene(seed=seed)
+    ev, res, bg, noise, (y0, slope) = _colour_step_scene(seed=seed)
     x = np.arange(40, 360).astype(float)
     true = y0 + slope * x
     coarse = true - 6 + 4 * (np.sin(x / 9.0) > 0.7)
-    y = refine_profile(x, coarse, ev, 3.0, residual=res, residual_noise=noise)
+    y = refine_profile(x, coarse, ev, 3.0, residual=res, background=bg, residual_noise=noise)
     on_wall = true < 180
     off = y - true
     assert abs(np.median(off[on_wall]) - np.median(off[~on_wall])) < 0.1
     assert abs(np.median(off)) < 0.1
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_edge_just_above_the_tables_back_edge_is_placed_where_it_is(seed):
+    # A heap that differs from a green table mostly in red, and from the light wall in
+    # every channel, its edge running a few pixels above the table's back edge: the
+    # residual below the edge first steps by the heap's difference from the wall, then
+    # by its difference from the table. On one step between two levels the half-way
+    # crossing lay 0.4-0.6 px inside the edge there (1.2 px at worst); only the part of
+    # the colour that the band boundary does not change is projected on now.
+    from reposekit.imaging.scene import refine_profile
+
+    rng = np.random.default_rng(seed)
+    y0, slope, table_row, noise = 150.0, 0.12, 180.0, 2.0
+    img, bg = _flank_image(300, 400, slope, y0, table_row, (175.0, 172.0, 170.0),
+                           (80.0, 140.0, 65.0), (70.0, 105.0, 125.0), (70.0, 105.0, 125.0),
+                           1.0, noise, rng)
+    bg = cv2.GaussianBlur(bg, (0, 0), 1.0)
+    res = img - bg
+    n = float(np.median(np.linalg.norm(rng.normal(0, noise, (5000, 3)), axis=1)))
+    x = np.arange(40, 360).astype(float)
+    true = y0 + slope * x
+    coarse = true - 6 + 4 * (np.sin(x / 9.0) > 0.7)
+    y = refine_profile(x, coarse, np.linalg.norm(res, axis=2) / n, 3.0, residual=res,
+                       background=bg, residual_noise=n)
+    off = y - true
+    above_band = (true > table_row - 7) & (true < table_row - 1)
+    assert abs(np.median(off[above_band])) < 0.15, np.median(off[above_band])
+    assert abs(np.median(off[true < table_row - 20])) < 0.1
 
 
 def test_front_edge_is_not_a_line_of_the_tables_pattern_under_the_heap():

@@ -69,11 +69,11 @@ def test_flank_errors_worst_within_acceptance(results):
 def test_antisymmetric_part_stays_bounded(results):
     # What holds today (see the xfail below for the issue's bound).
     e = _errors(results)
-    assert np.nanmax(np.abs(e[:, 0] - e[:, 1]) / 2) <= 0.45
+    assert np.nanmax(np.abs(e[:, 0] - e[:, 1]) / 2) <= 0.40
 
 
 @pytest.mark.xfail(strict=True, reason="issue 16 bound not met: worst antisymmetric error "
-                   "0.39 deg (seed 29). The base no longer tilts (roll within 0.2 deg of the "
+                   "0.36 deg (seed 29). The base no longer tilts (roll within 0.2 deg of the "
                    "table's); what is left is each flank's own error, and the same heaps in "
                    "ideal contrast, read by measure over the same window, give 0.26 already")
 def test_shadow_does_not_tilt_the_flanks_apart(results):

@@ -499,7 +499,8 @@ def _read_scene(color, edges, roll_ref, o, limits, px) -> _Reading:
     # (where the heap's outline meets the table at its sides).
     x, y = upper_profile(region.mask)
     y, step = refine_profile(x, y, classes.evidence, classes.grain_px, return_step=True,
-                             residual=classes.residual, residual_noise=classes.residual_noise)
+                             residual=classes.residual, background=classes.background,
+                             residual_noise=classes.residual_noise)
     probe = BaseLine(0.0, 0.0, roll_ref, "level edges")
     pu, pv = probe.to_base(x, y)
     n_end = max(2, int(0.05 * x.size))

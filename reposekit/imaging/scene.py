@@ -240,6 +240,8 @@ class SceneClasses:
     #: the margins' median of its norm: what the contour's final placement projects.
     residual: np.ndarray | None = field(default=None, repr=False)
     residual_noise: float = 1.0
+    #: The background model at 1 px blur (what ``residual`` was taken from).
+    background: np.ndarray | None = field(default=None, repr=False)
 
 
 def _model(sig_l, sig_r, xl, xr, h, w, slope):
@@ -375,7 +377,7 @@ def segment_scene(img: np.ndarray, edges: list[LevelEdge], roll_deg: float,
         evidence = evidence + dc / (CHROMA_FLOOR + margins_median(dc))
     return SceneClasses(label, heap, shadow, float(shadow.sum()) / n_diff,
                         evidence=evidence, grain_px=g, residual=residual,
-                        residual_noise=noise)
+                        residual_noise=noise, background=sharp_model)
 
 
 def _chromaticity_distance(img: np.ndarray, model: np.ndarray) -> np.ndarray:
@@ -418,7 +420,8 @@ def _front_edge(differs: np.ndarray, edges: list[LevelEdge], g: float, x0: int, 
 
 
 def refine_profile(x: np.ndarray, y: np.ndarray, evidence: np.ndarray, grain_px: float,
-                   *, residual: np.ndarray | None = None, residual_noise: float = 1.0,
+                   *, residual: np.ndarray | None = None,
+                   background: np.ndarray | None = None, residual_noise: float = 1.0,
                    return_step: bool = False):
     """Rows of the upper contour where the scene stops matching the background model.
 
@@ -438,10 +441,10 @@ def refine_profile(x: np.ndarray, y: np.ndarray, evidence: np.ndarray, grain_px:
     table than from the wall, is not the edge), placed where the profile crosses half
     way between the levels just above and just below it (a blurred step's centre),
     those levels read again clear of the blurred step. With ``residual`` (the image
-    minus the background model, H x W x channels, its norm's noise ``residual_noise``)
-    each column's row is then placed where the colour is half way between those
-    levels (see :func:`_colour_crossing`): the evidence does not rise linearly across
-    an edge, and its half-way point moves with the contrast.
+    minus the background model ``background``, both H x W x channels, the residual's
+    norm's noise ``residual_noise``) each column's row is then placed where the colour
+    is half way between those levels (see :func:`_colour_crossing`): the evidence does
+    not rise linearly across an edge, and its half-way point moves with the contrast.
 
     Returns the refined rows, and with ``return_step`` also each column's step (the
     level below the edge minus the level above it, in ``evidence`` units): where it is
@@ -459,7 +462,7 @@ def refine_profile(x: np.ndarray, y: np.ndarray, evidence: np.ndarray, grain_px:
     ks = np.arange(-reach - m, reach + m + 1)
     mx = np.repeat(np.asarray(x, np.float32)[:, None], ks.size, axis=1)
     my = (ref[:, None] + ks[None, :]).astype(np.float32)
-    prof, cs = _profiles_along(evidence, mx, my, c)
+    prof, cs = _profiles_along(_sample_along(evidence, mx, my), c)
     i = np.arange(m, ks.size - m + 1)
     below = (cs[:, i + m] - cs[:, i]) / m
     above = (cs[:, i] - cs[:, i - m]) / m
@@ -479,14 +482,17 @@ def refine_profile(x: np.ndarray, y: np.ndarray, evidence: np.ndarray, grain_px:
         above, below = _levels_clear_of(cs, k0, gap, m)
         pos = _half_crossing(prof, k0, 0.5 * (above + below), gap + 1, fallback=pos)
     if residual is not None:
-        pos = _colour_crossing(residual, residual_noise, mx, my, pos, m, gap, c)
+        if background is None:
+            raise ValueError("refine_profile: a residual needs the background model it was "
+                             "taken from (background=)")
+        pos = _colour_crossing(residual, background, residual_noise, mx, my, pos, m, gap, c)
     y_edge = (ref + ks[0] + pos).astype(float)
     if return_step:
         return y_edge, (below - above).astype(float)
     return y_edge
 
 
-def _colour_crossing(residual, noise, mx, my, pos, m, gap, c):
+def _colour_crossing(residual, background, noise, mx, my, pos, m, gap, c):
     """Each column's edge where the colour is half way from the background's to the heap's.
 
     The evidence is not linear in the heap's share of a pixel: the norm of a noisy
@@ -498,18 +504,39 @@ def _colour_crossing(residual, noise, mx, my, pos, m, gap, c):
     blurred edge: the residual from the background model (sampled on the grid ``mx``,
     ``my`` and averaged over ``2 c + 1`` columns like the evidence), projected on the
     step between its levels read clear of the edge on either side, goes from 0 to 1
-    whatever the contrast, and its noise averages out. Where that step is under 3 times
-    the pixels' ``noise`` (a heap told from the table by its texture alone), or the
-    crossing lies over a pixel from ``pos`` (a band boundary of the background just
-    beside the edge, which the levels straddle), the column keeps ``pos``.
+    whatever the contrast, and its noise averages out.
+
+    Where a band boundary of the background (the table's back edge) passes near the
+    edge, the heap differs from the wall above it and from the table below it by two
+    different colours, and the residual is not one step: with the edge just above the
+    boundary it first steps by the heap's difference from the wall, then by its
+    difference from the table, and the half-way crossing on either lies a pixel or two
+    off. Only the part of the colour that the band boundary does not change is then
+    projected on: the step made orthogonal to the background model's own change across
+    the profile (``background``, sampled like the residual), the same step whichever
+    band the heap stands in front of.
+
+    Where that step is under 3 times the pixels' ``noise`` (a heap told from the table
+    by its texture alone), or the crossing lies over a pixel from ``pos`` (what no
+    projection mends), the column keeps ``pos``.
     """
-    res = np.asarray(residual)
-    d, cs = _profiles_along(res.reshape(res.shape[0], res.shape[1], -1), mx, my, c)
+    def channels(a):
+        a = np.asarray(a)
+        return a.reshape(a.shape[0], a.shape[1], -1)
+
+    d, cs = _profiles_along(_sample_along(channels(residual), mx, my), c)
+    _, cs_b = _profiles_along(_sample_along(channels(background), mx, my), c)
     out = pos
     for _ in range(2):
         k0 = np.clip(np.round(out).astype(int), gap + m, d.shape[1] - gap - m)
         above, below = _levels_clear_of(cs, k0, gap, m)
+        b_out, b_in = _levels_clear_of(cs_b, k0, gap, m)
         step = below - above
+        band = b_in - b_out            # the background's own change across the edge
+        nb = np.linalg.norm(band, axis=1)
+        unit = band / np.maximum(nb, 1e-6)[:, None]
+        along = np.where(nb > 3.0 * noise, np.einsum("rc,rc->r", step, unit), 0.0)
+        step = step - along[:, None] * unit
         size = np.linalg.norm(step, axis=1)
         share = np.einsum("rkc,rc->rk", d - above[:, None, :], step) / np.maximum(
             size, 1e-6)[:, None] ** 2
@@ -518,19 +545,24 @@ def _colour_crossing(residual, noise, mx, my, pos, m, gap, c):
     return out
 
 
-def _profiles_along(image: np.ndarray, mx: np.ndarray, my: np.ndarray, c: int):
+def _sample_along(image: np.ndarray, mx: np.ndarray, my: np.ndarray) -> np.ndarray:
     """``image`` (H x W, or H x W x channels) sampled on the grid ``mx``, ``my`` (a row of
-    samples across the edge per column), each row averaged with its ``c`` neighbours on
-    either side, and the cumulative sums across the edge (a leading zero column)."""
-    from scipy.ndimage import uniform_filter1d
-
+    samples across the edge per column), bilinearly."""
     img = np.ascontiguousarray(image, np.float32)
     chans = [img] if img.ndim == 2 else [np.ascontiguousarray(img[..., k])
                                           for k in range(img.shape[2])]
     prof = np.stack([cv2.remap(ch, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
                      for ch in chans], axis=-1)
-    prof = uniform_filter1d(prof[..., 0] if img.ndim == 2 else prof, 2 * c + 1, axis=0,
-                            mode="nearest")
+    return prof[..., 0] if img.ndim == 2 else prof
+
+
+def _profiles_along(prof: np.ndarray, c: int):
+    """Profiles across the edge (:func:`_sample_along`), each averaged with its ``c``
+    neighbouring columns on either side, and their cumulative sums across the edge (a
+    leading zero column)."""
+    from scipy.ndimage import uniform_filter1d
+
+    prof = uniform_filter1d(prof, 2 * c + 1, axis=0, mode="nearest")
     cs = np.concatenate([np.zeros((prof.shape[0], 1) + prof.shape[2:]),
                          np.cumsum(prof, axis=1)], axis=1)
     return prof, cs
