@@ -39,7 +39,8 @@ import numpy as np
 
 LIFTED = {"max_scene_rel_rms": 1.0, "max_scene_se_deg": 99.0, "max_scene_weak_edge": 1.0,
           "min_scene_half_fitted": 0.0, "min_scene_upper_fitted": 0.0,
-          "max_scene_bend_deg": 90.0, "max_scene_lone_se_deg": 99.0}
+          "max_scene_bend_deg": 90.0, "max_scene_lone_se_deg": 99.0,
+          "max_scene_texture_only": 1.0}
 
 
 #: ``--ideal``: the scene's geometry in the contrast and cleanness no photo has.

@@ -78,8 +78,10 @@ def test_refusals_say_the_heap_could_not_be_told_from_the_table(results):
 def test_a_heap_of_the_tables_colour_and_hue_is_refused_for_that_reason(hue_blind):
     # Soy on pine at the table's gray level: the same hue, the same brightness; only
     # the grains' texture differs, too little to trace the left flank's outline from
-    # 15 deg above. The right one, placed where the colour is half way from the table's
-    # to the heap's, is traced within 0.1 deg and measured alone.
+    # 15 deg above. Along the whole of the right flank the colour steps by under 5 times
+    # the noise from the table and wall: the heap is told there by its texture alone,
+    # and such outlines are a guess (over 1590 generated scenes, flanks like it erred
+    # 0.48 deg on mean, four of them over 1 deg). Both are refused, each for its reason.
     p = random_scene(118, "bench")
     t_gray = float(np.dot((120, 180, 215), [0.114, 0.587, 0.299]))
     s_gray = float(np.dot((130, 195, 215), [0.114, 0.587, 0.299]))
@@ -87,15 +89,35 @@ def test_a_heap_of_the_tables_colour_and_hue_is_refused_for_that_reason(hue_blin
              shadow=False)
     sc = scene_photo(**p)
     m = measure(sc.image[:, :, ::-1])
-    assert m.ok and m.mode == "right", m.error
-    assert "too close to them in colour and texture" in m.refused_flanks["left"]
-    assert abs(m.right_deg - sc.truth["right_deg"]) < 0.3
+    assert not m.ok
+    assert "the left flank's outline could not be traced cleanly" in m.error
+    assert ("the right flank's outline differs from the table and wall by its texture alone "
+            "along 100%") in m.error
     # Lifting the gates shows why the left one was refused: it would be off.
     lifted = measure(sc.image[:, :, ::-1], limits={"max_scene_rel_rms": 1.0,
                                                    "max_scene_se_deg": 9.0,
-                                                   "max_scene_weak_edge": 1.0})
+                                                   "max_scene_weak_edge": 1.0,
+                                                   "max_scene_texture_only": 1.0})
     assert lifted.ok, lifted.error
     assert abs(lifted.left_deg - sc.truth["left_deg"]) > 1.0
+    # The right one happens to be traced within 0.1 deg: what that gate costs.
+    assert abs(lifted.right_deg - sc.truth["right_deg"]) < 0.1
+
+
+@pytest.mark.parametrize("seed, side, share, off",
+                         [(2053, "left", 93, 1.4), (4210, "left", 81, 1.0)])
+def test_a_flank_told_by_its_texture_alone_is_refused(assert_flank_refused, seed, side, share,
+                                                      off):
+    # Lentil on oak (seeds 2053 and 4210, outside the test set), read with their hue: along
+    # most of the left flank the heap's colour and hue step by under 5 times the noise from
+    # the table's, and only the grains' texture tells it. Measured anyway, the flank is
+    # 1.0-1.5 deg off and passes every other gate (2053's right flank is measured alone).
+    sc = scene_photo(**random_scene(seed, "bench"))
+    m = measure(sc.image[:, :, ::-1])
+    assert_flank_refused(m, side, f"by its texture alone along {share}%", sc.truth)
+    lifted = measure(sc.image[:, :, ::-1], limits={"max_scene_texture_only": 1.0})
+    assert lifted.ok and lifted.mode == "both"
+    assert abs(getattr(lifted, f"{side}_deg") - sc.truth[f"{side}_deg"]) > off
 
 
 def test_a_heap_near_the_tables_gray_is_traced_by_its_hue(hide_hue):
@@ -126,7 +148,8 @@ def test_an_outline_that_barely_stands_out_is_refused_not_reported_degrees_off(
     m = measure(sc.image[:, :, ::-1])
     assert_flank_refused(m, "left", "stands out from the table and wall by less than 3 times",
                          sc.truth)
-    lifted = measure(sc.image[:, :, ::-1], limits={"max_scene_weak_edge": 1.0})
+    lifted = measure(sc.image[:, :, ::-1], limits={"max_scene_weak_edge": 1.0,
+                                                   "max_scene_texture_only": 1.0})
     assert lifted.ok
     assert abs(lifted.left_deg - sc.truth["left_deg"]) > 1.5
 
@@ -145,7 +168,8 @@ def test_an_outline_mostly_faint_or_left_out_is_refused(assert_flank_refused, hu
     said = m.refused_flanks.get("left", "") if m.ok else m.error
     assert "less than 3 times their noise along 37%" in said
     assert "left out of the fit) along 38%" in said
-    lifted = measure(sc.image[:, :, ::-1], limits={"max_scene_weak_edge": 1.0})
+    lifted = measure(sc.image[:, :, ::-1], limits={"max_scene_weak_edge": 1.0,
+                                                   "max_scene_texture_only": 1.0})
     assert lifted.ok and lifted.mode == "both"
     assert abs(lifted.left_deg - sc.truth["left_deg"]) > 1.0
 
@@ -319,7 +343,8 @@ def test_a_camera_with_little_noise_gets_no_angle_two_degrees_off_with_ok_true(m
     assert m.right_deg is None   # (seed 102's right flank: uncertain by over 0.4 deg)
     sc = scene_photo(**{**random_scene(102, "bench"), "noise": 1.0})
     old = measure(sc.image[:, :, ::-1], limits={"max_scene_se_deg": 0.7,
-                                                "max_scene_weak_edge": 1.0})
+                                                "max_scene_weak_edge": 1.0,
+                                                "max_scene_texture_only": 1.0})
     assert old.ok and abs(old.right_deg - t["right_deg"]) > 1.5
 
 
@@ -359,7 +384,7 @@ def test_a_flank_bent_by_an_outline_lost_on_part_of_it_is_refused(measure_scenes
     # upper half left out): those are lifted here to see this one.
     others = {"max_scene_rel_rms": 1.0, "max_scene_se_deg": 9.0, "max_scene_weak_edge": 1.0,
               "min_scene_half_fitted": 0.0, "min_scene_upper_fitted": 0.0,
-              "max_scene_lone_se_deg": 99.0}
+              "max_scene_lone_se_deg": 99.0, "max_scene_texture_only": 1.0}
     for (t, m), seed, side in zip(measure_scenes("bench", [1236, 2112]), (1236, 2112),
                                   ("left", "right"), strict=True):
         assert getattr(m, f"{side}_deg") is None, seed
@@ -557,7 +582,8 @@ def test_edge_just_above_the_tables_back_edge_is_placed_where_it_is(seed):
     true = y0 + slope * x
     coarse = true - 6 + 4 * (np.sin(x / 9.0) > 0.7)
     y = refine_profile(x, coarse, np.linalg.norm(res, axis=2) / n, 3.0, residual=res,
-                       background=bg, residual_noise=n)
+                       background=bg, residual_noise=n,
+                       band_rows=np.full((1, x.size), table_row))
     off = y - true
     above_band = (true > table_row - 7) & (true < table_row - 1)
     assert abs(np.median(off[above_band])) < 0.15, np.median(off[above_band])

@@ -183,7 +183,8 @@ def test_a_flank_whose_outline_was_lost_near_the_apex_is_refused(assert_flank_re
     # (the stretches left out and the faint ones are also 43 % of the window, which the
     # untraced gate refuses: lifted too, to see the line)
     lifted = measure(sc.image[:, :, ::-1], limits={"min_scene_upper_fitted": 0.0,
-                                                   "max_scene_weak_edge": 1.0})
+                                                   "max_scene_weak_edge": 1.0,
+                                                   "max_scene_texture_only": 1.0})
     assert lifted.ok and lifted.flanks["left"].fitted_share[1] < 0.5
     assert abs(lifted.left_deg - t["left_deg"]) > 0.6
 

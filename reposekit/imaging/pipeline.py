@@ -23,7 +23,15 @@ from .load import ImageError, load_image, to_gray
 from .measurement import FlankResult, Measurement, Segment
 from .perspective import parse_points, rectify
 from .quality import DEFAULT_LIMITS, MeasureError, check_flank, check_image, check_region
-from .scene import STRIP, level_edges, level_roll, refine_profile, segment_scene
+from .scene import (
+    MIN_COLOUR_STEP,
+    STRIP,
+    edge_step,
+    level_edges,
+    level_roll,
+    refine_profile,
+    segment_scene,
+)
 
 __all__ = ["measure", "measure_image", "validate_options", "DEFAULTS", "FIT_RANGE"]
 
@@ -237,6 +245,8 @@ class _Reading:
     #: step up from the background (scene evidence units: the background's noise is 1).
     grain_px: float | None = None
     step: np.ndarray | None = field(default=None, repr=False)
+    #: Each profile point's step of the colour-and-hue evidence alone (no roughness).
+    colour_step: np.ndarray | None = field(default=None, repr=False)
     #: A flank less certain than this (standard error, deg) is refused (None: no limit).
     max_se_deg: float | None = None
 
@@ -500,7 +510,9 @@ def _read_scene(color, edges, roll_ref, o, limits, px) -> _Reading:
     x, y = upper_profile(region.mask)
     y, step = refine_profile(x, y, classes.evidence, classes.grain_px, return_step=True,
                              residual=classes.residual, background=classes.background,
-                             residual_noise=classes.residual_noise)
+                             residual_noise=classes.residual_noise,
+                             band_rows=np.array([e.y_at(x) for e in edges]))
+    colour_step = edge_step(x, y, classes.colour_evidence, classes.grain_px)
     probe = BaseLine(0.0, 0.0, roll_ref, "level edges")
     pu, pv = probe.to_base(x, y)
     n_end = max(2, int(0.05 * x.size))
@@ -570,7 +582,7 @@ def _read_scene(color, edges, roll_ref, o, limits, px) -> _Reading:
     split = replace(split, left=shifted.get("left"), right=shifted.get("right"),
                     apex_v=split.apex_v - v_support)
     keep = v - v_support > -2.0
-    x, y, step = x[keep], y[keep], step[keep]
+    x, y, step, colour_step = x[keep], y[keep], step[keep], colour_step[keep]
     if len(toes) == 2:
         lt, rt = toes["left"], toes["right"]
         tilt = float(np.degrees(np.arctan2(rt.bed_v - lt.bed_v, rt.toe_u - lt.toe_u)))
@@ -590,7 +602,7 @@ def _read_scene(color, edges, roll_ref, o, limits, px) -> _Reading:
                         "heap's toe")
         scene["shadow_side"] = side
     return _Reading(base, x, y, split, border_left, border_right, "level edges", warnings,
-                    scene, fit_range, classes.grain_px, step)
+                    scene, fit_range, classes.grain_px, step, colour_step=colour_step)
 
 
 def _finish(m: Measurement, r: _Reading, o, limits, px, x_off, y_off) -> None:
@@ -837,6 +849,18 @@ def _untraced_flanks(flanks: dict, split, r: _Reading, limits, height, px,
         out = left_out[side][sel]
         untraced = float(np.mean(weak | out))
         if untraced <= limits["max_scene_weak_edge"]:
+            if r.colour_step is None:
+                continue
+            # (a heap of the table's colour and hue, told by its texture alone: its rim
+            # grains are of the table's tone, and the outline runs inside or outside them)
+            texture = float(np.mean(np.interp(xi, r.x, r.colour_step) < MIN_COLOUR_STEP))
+            if texture > limits["max_scene_texture_only"]:
+                reasons[side] = (
+                    f"the {side} flank's outline differs from the table and wall by its "
+                    f"texture alone along {texture:.0%} of its fitted length (its colour and "
+                    f"hue within {MIN_COLOUR_STEP:g} times their noise; limit "
+                    f"{limits['max_scene_texture_only']:.0%}): the heap is of their colour "
+                    "there, and its outline a guess")
             continue
         faint = (f"stands out from the table and wall by less than "
                  f"{limits['min_scene_edge_step']:g} times their noise along")

@@ -32,6 +32,7 @@ DEFAULT_LIMITS = {
     "max_scene_se_deg": 0.4,       # ... or its angle this uncertain (standard error), refuse
     "min_scene_edge_step": 3.0,    # ... its outline's step from the bands, in their noise
     "max_scene_weak_edge": 0.3,    # ... weaker than that, or left out, along more: refuse
+    "max_scene_texture_only": 0.5,  # ... of the bands' colour (texture alone) along more: refuse
     "min_scene_half_fitted": 0.2,  # ... its line resting on less of a window half: refuse
     "min_scene_upper_fitted": 0.5,  # ... or on less of the upper half (near the apex): refuse
     "max_scene_bend_deg": 10.0,    # ... its halves this far apart in angle ...

@@ -27,7 +27,7 @@ import cv2
 import numpy as np
 
 __all__ = ["LevelEdge", "level_edges", "level_roll", "SceneClasses", "segment_scene",
-           "refine_profile", "STRIP"]
+           "refine_profile", "edge_step", "STRIP", "MIN_COLOUR_STEP"]
 
 #: Margin strips (fractions of the width) where the bands are read undisturbed.
 STRIP = ((0.02, 0.12), (0.88, 0.98))
@@ -36,6 +36,10 @@ STRIP = ((0.02, 0.12), (0.88, 0.98))
 #: scatter of it is added): on a gray table, whose chromaticity hardly scatters, a faint
 #: tint must not count as much as the heap's.
 CHROMA_FLOOR = 0.004
+
+#: Least step of the colour-and-hue evidence (``SceneClasses.colour_evidence``) across an
+#: outline for the heap to be told there by more than its texture.
+MIN_COLOUR_STEP = 5.0
 
 
 @dataclass
@@ -242,6 +246,8 @@ class SceneClasses:
     residual_noise: float = 1.0
     #: The background model at 1 px blur (what ``residual`` was taken from).
     background: np.ndarray | None = field(default=None, repr=False)
+    #: ``evidence`` without the roughness: how far the colour and hue alone differ.
+    colour_evidence: np.ndarray | None = field(default=None, repr=False)
 
 
 def _model(sig_l, sig_r, xl, xr, h, w, slope):
@@ -368,16 +374,18 @@ def segment_scene(img: np.ndarray, edges: list[LevelEdge], roll_deg: float,
     residual = sharp - sharp_model
     d_sharp = np.linalg.norm(residual, axis=2)
     noise = margins_median(d_sharp) + 0.5
-    evidence = d_sharp / noise + np.log2(np.maximum(tex_ratio, 1.0))
+    colour = d_sharp / noise
     if nc == 3:
         # Seeds close to the table in colour and gray can still differ in hue (lentils on
         # oak): the distance in chromaticity adds, in units of the margins' own scatter of
         # it plus a floor (a gray table's chromaticity is noise alone).
         dc = _chromaticity_distance(sharp, sharp_model)
-        evidence = evidence + dc / (CHROMA_FLOOR + margins_median(dc))
+        colour = colour + dc / (CHROMA_FLOOR + margins_median(dc))
+    evidence = colour + np.log2(np.maximum(tex_ratio, 1.0))
     return SceneClasses(label, heap, shadow, float(shadow.sum()) / n_diff,
                         evidence=evidence, grain_px=g, residual=residual,
-                        residual_noise=noise, background=sharp_model)
+                        residual_noise=noise, background=sharp_model,
+                        colour_evidence=colour)
 
 
 def _chromaticity_distance(img: np.ndarray, model: np.ndarray) -> np.ndarray:
@@ -422,6 +430,7 @@ def _front_edge(differs: np.ndarray, edges: list[LevelEdge], g: float, x0: int, 
 def refine_profile(x: np.ndarray, y: np.ndarray, evidence: np.ndarray, grain_px: float,
                    *, residual: np.ndarray | None = None,
                    background: np.ndarray | None = None, residual_noise: float = 1.0,
+                   band_rows: np.ndarray | None = None,
                    return_step: bool = False):
     """Rows of the upper contour where the scene stops matching the background model.
 
@@ -445,6 +454,8 @@ def refine_profile(x: np.ndarray, y: np.ndarray, evidence: np.ndarray, grain_px:
     norm's noise ``residual_noise``) each column's row is then placed where the colour
     is half way between those levels (see :func:`_colour_crossing`): the evidence does
     not rise linearly across an edge, and its half-way point moves with the contrast.
+    ``band_rows`` (band boundaries x columns: the rows of the level edges at ``x``) says
+    where a boundary of the background passes near the edge.
 
     Returns the refined rows, and with ``return_step`` also each column's step (the
     level below the edge minus the level above it, in ``evidence`` units): where it is
@@ -485,14 +496,37 @@ def refine_profile(x: np.ndarray, y: np.ndarray, evidence: np.ndarray, grain_px:
         if background is None:
             raise ValueError("refine_profile: a residual needs the background model it was "
                              "taken from (background=)")
-        pos = _colour_crossing(residual, background, residual_noise, mx, my, pos, m, gap, c)
+        near = np.zeros(len(x), bool)
+        if band_rows is not None and len(band_rows):
+            # (a band boundary within reach of the levels read on either side of the edge)
+            k_band = np.asarray(band_rows, float).reshape(-1, len(x)) - my[None, :, 0]
+            near = (np.abs(k_band - pos[None, :]) <= gap + m + 1).any(axis=0)
+        pos = _colour_crossing(residual, background, residual_noise, mx, my, pos, m, gap, c,
+                               near)
     y_edge = (ref + ks[0] + pos).astype(float)
     if return_step:
         return y_edge, (below - above).astype(float)
     return y_edge
 
 
-def _colour_crossing(residual, background, noise, mx, my, pos, m, gap, c):
+def edge_step(x: np.ndarray, y: np.ndarray, evidence: np.ndarray, grain_px: float
+              ) -> np.ndarray:
+    """Each column's step of ``evidence`` across the edge at rows ``y`` (from
+    :func:`refine_profile`): its level over two grains inside the edge minus that over two
+    grains outside, both read 2 px clear of it and averaged over neighbouring columns as
+    :func:`refine_profile` reads them."""
+    m = max(2, int(round(2 * grain_px)))
+    c = max(1, int(round(1.5 * grain_px)))
+    gap = 2
+    ks = np.arange(-gap - m, gap + m + 1)
+    mx = np.repeat(np.asarray(x, np.float32)[:, None], ks.size, axis=1)
+    my = (np.asarray(y, float)[:, None] + ks[None, :]).astype(np.float32)
+    _, cs = _profiles_along(_sample_along(evidence, mx, my), c)
+    above, below = _levels_clear_of(cs, np.full(len(x), gap + m), gap, m)
+    return (below - above).astype(float)
+
+
+def _colour_crossing(residual, background, noise, mx, my, pos, m, gap, c, near):
     """Each column's edge where the colour is half way from the background's to the heap's.
 
     The evidence is not linear in the heap's share of a pixel: the norm of a noisy
@@ -511,10 +545,12 @@ def _colour_crossing(residual, background, noise, mx, my, pos, m, gap, c):
     different colours, and the residual is not one step: with the edge just above the
     boundary it first steps by the heap's difference from the wall, then by its
     difference from the table, and the half-way crossing on either lies a pixel or two
-    off. Only the part of the colour that the band boundary does not change is then
-    projected on: the step made orthogonal to the background model's own change across
-    the profile (``background``, sampled like the residual), the same step whichever
-    band the heap stands in front of.
+    off. In the columns ``near`` such a boundary only the part of the colour that it
+    does not change is projected on: the step made orthogonal to the background model's
+    own change across the profile (``background``, sampled like the residual), the same
+    step whichever band the heap stands in front of. (Only there: elsewhere that change
+    is the wood grain's stripes, which the model carries from the margins only roughly,
+    and its colour is the table's own, which a heap of the table's hue also differs by.)
 
     Where that step is under 3 times the pixels' ``noise`` (a heap told from the table
     by its texture alone), or the crossing lies over a pixel from ``pos`` (what no
@@ -535,7 +571,7 @@ def _colour_crossing(residual, background, noise, mx, my, pos, m, gap, c):
         band = b_in - b_out            # the background's own change across the edge
         nb = np.linalg.norm(band, axis=1)
         unit = band / np.maximum(nb, 1e-6)[:, None]
-        along = np.where(nb > 3.0 * noise, np.einsum("rc,rc->r", step, unit), 0.0)
+        along = np.where(near & (nb > 3.0 * noise), np.einsum("rc,rc->r", step, unit), 0.0)
         step = step - along[:, None] * unit
         size = np.linalg.norm(step, axis=1)
         share = np.einsum("rkc,rc->rk", d - above[:, None, :], step) / np.maximum(
