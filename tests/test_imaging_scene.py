@@ -78,10 +78,10 @@ def test_refusals_say_the_heap_could_not_be_told_from_the_table(results):
 def test_a_heap_of_the_tables_colour_and_hue_is_refused_for_that_reason(hue_blind):
     # Soy on pine at the table's gray level: the same hue, the same brightness; only
     # the grains' texture differs, too little to trace the left flank's outline from
-    # 15 deg above. Along the whole of the right flank the colour steps by under 5 times
-    # the noise from the table and wall: the heap is told there by its texture alone,
-    # and such outlines are a guess (over 1590 generated scenes, flanks like it erred
-    # 0.48 deg on mean, four of them over 1 deg). Both are refused, each for its reason.
+    # 15 deg above. Along most of the right flank the colour steps by under 4 times the
+    # noise from the table and wall: the heap is told there by its texture alone, and
+    # such outlines are a guess (over 1590 generated scenes, flanks like it erred 0.61 deg
+    # on mean, three of them over 1 deg). Both are refused, each for its reason.
     p = random_scene(118, "bench")
     t_gray = float(np.dot((120, 180, 215), [0.114, 0.587, 0.299]))
     s_gray = float(np.dot((130, 195, 215), [0.114, 0.587, 0.299]))
@@ -92,7 +92,7 @@ def test_a_heap_of_the_tables_colour_and_hue_is_refused_for_that_reason(hue_blin
     assert not m.ok
     assert "the left flank's outline could not be traced cleanly" in m.error
     assert ("the right flank's outline differs from the table and wall by its texture alone "
-            "along 100%") in m.error
+            "along 78%") in m.error
     # Lifting the gates shows why the left one was refused: it would be off.
     lifted = measure(sc.image[:, :, ::-1], limits={"max_scene_rel_rms": 1.0,
                                                    "max_scene_se_deg": 9.0,
@@ -105,11 +105,11 @@ def test_a_heap_of_the_tables_colour_and_hue_is_refused_for_that_reason(hue_blin
 
 
 @pytest.mark.parametrize("seed, side, share, off",
-                         [(2053, "left", 93, 1.4), (4210, "left", 81, 1.0)])
+                         [(2053, "left", 78, 1.4), (4210, "left", 78, 1.0)])
 def test_a_flank_told_by_its_texture_alone_is_refused(assert_flank_refused, seed, side, share,
                                                       off):
     # Lentil on oak (seeds 2053 and 4210, outside the test set), read with their hue: along
-    # most of the left flank the heap's colour and hue step by under 5 times the noise from
+    # most of the left flank the heap's colour and hue step by under 4 times the noise from
     # the table's, and only the grains' texture tells it. Measured anyway, the flank is
     # 1.0-1.5 deg off and passes every other gate (2053's right flank is measured alone).
     sc = scene_photo(**random_scene(seed, "bench"))

@@ -39,7 +39,7 @@ CHROMA_FLOOR = 0.004
 
 #: Least step of the colour-and-hue evidence (``SceneClasses.colour_evidence``) across an
 #: outline for the heap to be told there by more than its texture.
-MIN_COLOUR_STEP = 5.0
+MIN_COLOUR_STEP = 4.0
 
 
 @dataclass
