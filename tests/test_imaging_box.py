@@ -86,3 +86,22 @@ def test_without_a_name_one_slope_or_a_refusal_never_a_wrong_number(results):
         assert abs(err) <= 1.0, (t["seed"], err)
     # Most are read as the one slope against the wall.
     assert measured >= 0.5 * len(results)
+
+
+def test_a_base_line_along_half_a_footprint_is_not_taken_for_a_rolled_camera():
+    # A white table before a white wall, seen from 12 deg above (bench seed 1120, an unseen
+    # draw, the box on the right): only the table's front edge shows across the picture,
+    # so the gray threshold reads the picture first. Its base line, fitted under one slope
+    # against the wall, follows half of the footprint's curve and is tilted 6.4 deg; the
+    # left flank came out 23 deg off with ok: true, the front edge's +0.3 deg only warned.
+    # A camera rolled over 5 deg that a level edge contradicts is refused: asked for by
+    # name the flank is then read as standing on that edge, within 0.3 deg.
+    sc = scene_photo(**{**random_scene(1120, "bench"), "box": "right"})
+    t = sc.truth
+    named = measure(sc.image[:, :, ::-1], flanks="left")
+    assert named.ok and abs(named.left_deg - t["left_deg"]) < 0.3, named.summary()
+    assert abs(named.roll_deg - t["roll_deg"]) < 0.2
+    auto = measure(sc.image[:, :, ::-1])
+    assert not auto.ok or abs(auto.left_deg - t["left_deg"]) < 1.0
+    if not auto.ok:
+        assert "the camera is not rolled so" in auto.error

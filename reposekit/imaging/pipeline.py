@@ -297,6 +297,8 @@ def _measure_into(m: Measurement, img: np.ndarray, decode_factor: float, o: dict
             reading = _read_binary(m, work, o, limits, px, roll_ref, scene_error, edges)
             if scene_error is not None and scene_reading is not None:
                 _check_same_support(reading, scene_reading)
+            if is_scene:
+                _check_level_with_bands(reading, roll_ref, limits)
             m.warnings += reading.warnings
             _finish(m, reading, o, limits, px, x_off, y_off)
             # One slope against a wall, on a table edge: if what stands on that edge reads
@@ -416,6 +418,15 @@ def _read_binary(m, work, o, limits, px, roll_ref, scene_error, edges) -> _Readi
     if abs(base.roll_deg) > limits["warn_roll_deg"]:
         warnings.append(f"the base line is tilted {base.roll_deg:+.1f} deg to the image rows")
     if roll_ref is not None and abs(base.roll_deg - roll_ref) > limits["max_base_disagree_deg"]:
+        if abs(base.roll_deg) > limits["warn_roll_deg"]:
+            # (a camera rolled that far is rare, and a level edge across the picture says it
+            # is not: seen from above the table, a heap's bottom is its footprint's curve, and
+            # a line fitted under one slope against a wall follows half of it)
+            raise MeasureError(
+                f"the base line under the heap is tilted {base.roll_deg:+.1f} deg to the image "
+                f"rows, and the long straight edge across the picture ({roll_ref:+.2f} deg, a "
+                "table edge) says the camera is not rolled so: the heap's bottom is not a level "
+                "line here (seen from above the table it follows the footprint's curve)")
         warnings.append(f"the base line under the heap ({base.roll_deg:+.2f} deg) and the long "
                         f"straight edge across the picture ({roll_ref:+.2f} deg) disagree")
     suspect = bool(scene_error) and _on_level_edge(base, edges, work.shape)
@@ -465,6 +476,25 @@ def _check_same_support(binary: _Reading, scene: _Reading) -> None:
             f"the base line of the gray threshold lies {abs(float(v_toes)) / height:.0%} of "
             "the heap's height away from the toes the heap stands on (probably along the "
             "table's front edge)")
+
+
+def _check_level_with_bands(reading: _Reading, roll_ref: float, limits) -> None:
+    """Refuse a threshold base line that leans against the bands of a bench scene.
+
+    Where bands run across the picture (two or more level edges: a wall, a table top, its
+    front), they are the level reference; a line fitted under the heap that leans from
+    them by more than ``max_base_disagree_deg`` is not what the heap stands on (seen from
+    above the table the heap's bottom follows its footprint's curve, half of it under one
+    slope against a wall), and each flank would be off by that lean.
+    """
+    if reading.roll_source != "heap base":
+        return
+    lean = reading.base.roll_deg - roll_ref
+    if abs(lean) > limits["max_base_disagree_deg"]:
+        raise MeasureError(
+            f"the gray threshold's base line under the heap leans {lean:+.1f} deg from the "
+            f"level edges across the picture (limit {limits['max_base_disagree_deg']:g}): it "
+            "is not the line the heap stands on, and the flanks would be off by that much")
 
 
 def _on_level_edge(base, edges, shape) -> bool:
