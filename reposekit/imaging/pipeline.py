@@ -821,7 +821,10 @@ def _untraced_flanks(flanks: dict, split, r: _Reading, limits, height, px,
     own bend is a few degrees; such a bend is a stretch of outline traced on something else).
     Nor is a flank traced where, over more than ``max_scene_weak_edge`` of its window, its
     outline barely steps up from the bands or left its line as a stretch left out of the fit
-    (``left_out``: each flank's points so left out, from :func:`_fit_flank`).
+    (``left_out``: each flank's points so left out, from :func:`_fit_flank`); nor one told
+    from them by its texture alone over more than ``max_scene_texture_only`` (its colour and
+    hue stepping by under ``scene.MIN_COLOUR_STEP`` times their noise): a heap of the
+    table's colour, whose outline is a guess.
     """
     reasons = {}
     for side, res in flanks.items():

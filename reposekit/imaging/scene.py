@@ -41,6 +41,10 @@ CHROMA_FLOOR = 0.004
 #: outline for the heap to be told there by more than its texture.
 MIN_COLOUR_STEP = 4.0
 
+#: Levels either side of an edge are read this many pixels clear of it (the nearest sample
+#: 3 px above the crossing and 2 px below it).
+_GAP = 2
+
 
 @dataclass
 class LevelEdge:
@@ -468,11 +472,9 @@ def refine_profile(x: np.ndarray, y: np.ndarray, evidence: np.ndarray, grain_px:
     ref = median_filter(y, size=n_s, mode="nearest")          # bumps of a few grains out
     ref = uniform_filter1d(ref, max(3, n_s // 2), mode="nearest")
     reach = int(round(6 * grain_px))   # how far the coarse boundary may be off
-    m = max(2, int(round(2 * grain_px)))   # levels on either side, over two grains
-    c = max(1, int(round(1.5 * grain_px)))   # columns averaged on either side
+    m, c = _reading_scales(grain_px)
     ks = np.arange(-reach - m, reach + m + 1)
-    mx = np.repeat(np.asarray(x, np.float32)[:, None], ks.size, axis=1)
-    my = (ref[:, None] + ks[None, :]).astype(np.float32)
+    mx, my = _grid(x, ref, ks)
     prof, cs = _profiles_along(_sample_along(evidence, mx, my), c)
     i = np.arange(m, ks.size - m + 1)
     below = (cs[:, i + m] - cs[:, i]) / m
@@ -487,7 +489,7 @@ def refine_profile(x: np.ndarray, y: np.ndarray, evidence: np.ndarray, grain_px:
     # heap stands out strongly (against a light wall) and not where it stands out little
     # (against the table), which tilts a flank crossing both. Read both levels again
     # clear of the step, on either side of the crossing found, and cross again.
-    gap = 2  # (the nearest sample 3 px above the crossing and 2 px below it)
+    gap = _GAP
     for _ in range(2):
         k0 = np.clip(np.round(pos).astype(int), gap + m, ks.size - gap - m)
         above, below = _levels_clear_of(cs, k0, gap, m)
@@ -515,15 +517,25 @@ def edge_step(x: np.ndarray, y: np.ndarray, evidence: np.ndarray, grain_px: floa
     :func:`refine_profile`): its level over two grains inside the edge minus that over two
     grains outside, both read 2 px clear of it and averaged over neighbouring columns as
     :func:`refine_profile` reads them."""
-    m = max(2, int(round(2 * grain_px)))
-    c = max(1, int(round(1.5 * grain_px)))
-    gap = 2
-    ks = np.arange(-gap - m, gap + m + 1)
-    mx = np.repeat(np.asarray(x, np.float32)[:, None], ks.size, axis=1)
-    my = (np.asarray(y, float)[:, None] + ks[None, :]).astype(np.float32)
+    m, c = _reading_scales(grain_px)
+    ks = np.arange(-_GAP - m, _GAP + m + 1)
+    mx, my = _grid(x, y, ks)
     _, cs = _profiles_along(_sample_along(evidence, mx, my), c)
-    above, below = _levels_clear_of(cs, np.full(len(x), gap + m), gap, m)
+    above, below = _levels_clear_of(cs, np.full(len(x), _GAP + m), _GAP, m)
     return (below - above).astype(float)
+
+
+def _reading_scales(grain_px: float) -> tuple[int, int]:
+    """How far on either side of an edge its levels are read (two grains) and how many
+    columns on either side each profile is averaged with (a grain and a half)."""
+    return max(2, int(round(2 * grain_px))), max(1, int(round(1.5 * grain_px)))
+
+
+def _grid(x: np.ndarray, rows: np.ndarray, ks: np.ndarray):
+    """Sampling grid across an edge: column ``x``, rows ``rows + ks`` (one row per column)."""
+    mx = np.repeat(np.asarray(x, np.float32)[:, None], ks.size, axis=1)
+    my = (np.asarray(rows, float)[:, None] + ks[None, :]).astype(np.float32)
+    return mx, my
 
 
 def _colour_crossing(residual, background, noise, mx, my, pos, m, gap, c, near):
