@@ -566,8 +566,9 @@ def test_edge_just_above_the_tables_back_edge_is_placed_where_it_is(seed):
     # every channel, its edge running a few pixels above the table's back edge: the
     # residual below the edge first steps by the heap's difference from the wall, then
     # by its difference from the table. On one step between two levels the half-way
-    # crossing lay 0.4-0.6 px inside the edge there (1.2 px at worst); only the part of
-    # the colour that the band boundary does not change is projected on now.
+    # crossing lay 0.47-0.51 px (median) outside the edge there, 1.2 px at worst; only the
+    # part of the colour that the band boundary does not change is projected on now (median
+    # within 0.05 px, 0.5 at worst).
     from reposekit.imaging.scene import refine_profile
 
     rng = np.random.default_rng(seed)
