@@ -294,11 +294,10 @@ def _measure_into(m: Measurement, img: np.ndarray, decode_factor: float, o: dict
         # edge may still be read as on a table where that fails or finds a wall.
         one_edge = len(bands) == 1 and o["base"] == "auto" and img.ndim == 3
         try:
-            reading = _read_binary(m, work, o, limits, px, roll_ref, scene_error, edges)
+            reading = _read_binary(m, work, o, limits, px, roll_ref, scene_error, edges,
+                                   is_scene)
             if scene_error is not None and scene_reading is not None:
                 _check_same_support(reading, scene_reading)
-            if is_scene:
-                _check_level_with_bands(reading, roll_ref, limits)
             m.warnings += reading.warnings
             _finish(m, reading, o, limits, px, x_off, y_off)
             # One slope against a wall, on a table edge: if what stands on that edge reads
@@ -394,8 +393,10 @@ def _label_edges(m: Measurement, px: float) -> None:
             below += 1
 
 
-def _read_binary(m, work, o, limits, px, roll_ref, scene_error, edges) -> _Reading:
-    """The heap as the region on its side of a gray threshold (the MATLAB steps)."""
+def _read_binary(m, work, o, limits, px, roll_ref, scene_error, edges, bands: bool
+                 ) -> _Reading:
+    """The heap as the region on its side of a gray threshold (the MATLAB steps);
+    ``bands``: the picture shows bands across it (two level edges or more)."""
     warnings = []
     mask, binfo = binarize(work, o["threshold"], o["polarity"])
     m.binarization = binfo
@@ -417,18 +418,8 @@ def _read_binary(m, work, o, limits, px, roll_ref, scene_error, edges) -> _Readi
                         "bottom): heights and angles are taken against the image rows")
     if abs(base.roll_deg) > limits["warn_roll_deg"]:
         warnings.append(f"the base line is tilted {base.roll_deg:+.1f} deg to the image rows")
-    if roll_ref is not None and abs(base.roll_deg - roll_ref) > limits["max_base_disagree_deg"]:
-        if abs(base.roll_deg) > limits["warn_roll_deg"]:
-            # (a camera rolled that far is rare, and a level edge across the picture says it
-            # is not: seen from above the table, a heap's bottom is its footprint's curve, and
-            # a line fitted under one slope against a wall follows half of it)
-            raise MeasureError(
-                f"the base line under the heap is tilted {base.roll_deg:+.1f} deg to the image "
-                f"rows, and the long straight edge across the picture ({roll_ref:+.2f} deg, a "
-                "table edge) says the camera is not rolled so: the heap's bottom is not a level "
-                "line here (seen from above the table it follows the footprint's curve)")
-        warnings.append(f"the base line under the heap ({base.roll_deg:+.2f} deg) and the long "
-                        f"straight edge across the picture ({roll_ref:+.2f} deg) disagree")
+    if roll_ref is not None:
+        warnings += _base_against_level(base, roll_ref, bands, limits)
     suspect = bool(scene_error) and _on_level_edge(base, edges, work.shape)
     if suspect:
         # The picture shows bands, the heap could not be told from them, and the base line
@@ -478,23 +469,33 @@ def _check_same_support(binary: _Reading, scene: _Reading) -> None:
             "table's front edge)")
 
 
-def _check_level_with_bands(reading: _Reading, roll_ref: float, limits) -> None:
-    """Refuse a threshold base line that leans against the bands of a bench scene.
+def _base_against_level(base, roll_ref: float, bands: bool, limits) -> list[str]:
+    """Check a base line fitted under the heap against the level edges across the picture.
 
-    Where bands run across the picture (two or more level edges: a wall, a table top, its
-    front), they are the level reference; a line fitted under the heap that leans from
-    them by more than ``max_base_disagree_deg`` is not what the heap stands on (seen from
-    above the table the heap's bottom follows its footprint's curve, half of it under one
-    slope against a wall), and each flank would be off by that lean.
+    Where they disagree by more than ``max_base_disagree_deg`` one of them is not level.
+    Seen from above the table a heap's bottom follows its footprint's curve (half of it
+    under one slope against a wall), so the line is refused where the picture shows bands
+    (``bands``: a wall, a table top, its front; they are the level reference), or where it
+    is tilted more than ``warn_roll_deg`` (a camera rolled that far is rare, and the edge
+    says it is not). Otherwise the disagreement is a warning: a single edge found in a side
+    view is not always level.
     """
-    if reading.roll_source != "heap base":
-        return
-    lean = reading.base.roll_deg - roll_ref
-    if abs(lean) > limits["max_base_disagree_deg"]:
+    lean = base.roll_deg - roll_ref
+    if abs(lean) <= limits["max_base_disagree_deg"]:
+        return []
+    if bands and base.method in ("bottom", "ground"):
         raise MeasureError(
             f"the gray threshold's base line under the heap leans {lean:+.1f} deg from the "
             f"level edges across the picture (limit {limits['max_base_disagree_deg']:g}): it "
             "is not the line the heap stands on, and the flanks would be off by that much")
+    if abs(base.roll_deg) > limits["warn_roll_deg"]:
+        raise MeasureError(
+            f"the base line under the heap is tilted {base.roll_deg:+.1f} deg to the image "
+            f"rows, and the long straight edge across the picture ({roll_ref:+.2f} deg, a "
+            "table edge) says the camera is not rolled so: the heap's bottom is not a level "
+            "line here (seen from above the table it follows the footprint's curve)")
+    return [f"the base line under the heap ({base.roll_deg:+.2f} deg) and the long straight "
+            f"edge across the picture ({roll_ref:+.2f} deg) disagree"]
 
 
 def _on_level_edge(base, edges, shape) -> bool:
