@@ -115,3 +115,43 @@ def test_standard_errors_are_honest(results):
                          / getattr(m, f"{side}_se_deg"))
     z = np.abs(z)
     assert np.median(z) < 3.0
+
+
+def _side_view(seed):
+    kind = "wall" if seed % 4 == 3 else "cone"
+    return synth_heap(**random_params(seed, megapixels=(0.5, 0.9), kind=kind))
+
+
+def test_a_flank_crossing_a_margin_strip_is_not_taken_for_a_level_edge():
+    # Side views 6000-6099 (unseen draws). Where a heap's toe stands in a margin strip, its
+    # flank steps there in one third of the strip only; the other thirds' strongest change
+    # near that row was noise, read as the same step, and the flank paired with a step in
+    # the other strip as a "level edge" through the heap's body, tilted up to 3.6 deg
+    # (6025, 6042, 6086, 6089). Every edge found must now be level with the ground.
+    from reposekit.imaging.scene import level_edges
+
+    off, found = [], 0
+    for seed in range(6000, 6100):
+        h = _side_view(seed)
+        for e in level_edges(h.image):
+            found += 1
+            off.append((seed, round(e.roll_deg - h.truth["roll_deg"], 2)))
+    assert found >= 15
+    assert all(abs(d) < 1.0 for _, d in off), [o for o in off if abs(o[1]) >= 1.0]
+
+
+def test_a_base_line_that_joined_a_shadow_on_the_wall_is_refused():
+    # Side view 5162 (an unseen draw): a shadow on the wall right of the heap is darker than
+    # the threshold, so the region runs on into it and never comes down to the floor there;
+    # the base line then joins the floor on the left to the shadow's foot, tilted -2.9 deg
+    # (the floor's edge across the picture: -0.9; the truth -0.25), and the flanks came out
+    # 2.5 and 2.2 deg off with ok: true and a warning. A single level edge is level within
+    # a degree (above): a threshold line leaning 2 deg from it is not what the heap stands on.
+    h = _side_view(5162)
+    m = measure(h.image[:, :, ::-1])
+    assert not m.ok and m.left_deg is None
+    assert "base line under the heap leans -2.0 deg from the long straight edge" in m.error
+    lifted = measure(h.image[:, :, ::-1], limits={"max_base_edge_lean_deg": 99.0})
+    assert lifted.ok
+    assert abs(lifted.left_deg - h.truth["left_deg"]) > 2.0
+    assert abs(lifted.roll_deg - h.truth["roll_deg"]) > 2.0

@@ -94,8 +94,8 @@ def test_a_base_line_along_half_a_footprint_is_not_taken_for_a_rolled_camera():
     # so the gray threshold reads the picture first. Its base line, fitted under one slope
     # against the wall, follows half of the footprint's curve and is tilted 6.4 deg; the
     # left flank came out 23 deg off with ok: true, the front edge's +0.3 deg only warned.
-    # A camera rolled over 5 deg that a level edge contradicts is refused: asked for by
-    # name the flank is then read as standing on that edge, within 0.3 deg.
+    # A threshold line leaning over 1.5 deg from the one level edge is refused: asked for
+    # by name the flank is then read as standing on that edge, within 0.3 deg.
     sc = scene_photo(**{**random_scene(1120, "bench"), "box": "right"})
     t = sc.truth
     named = measure(sc.image[:, :, ::-1], flanks="left")
@@ -104,4 +104,4 @@ def test_a_base_line_along_half_a_footprint_is_not_taken_for_a_rolled_camera():
     auto = measure(sc.image[:, :, ::-1])
     assert not auto.ok or abs(auto.left_deg - t["left_deg"]) < 1.0
     if not auto.ok:
-        assert "the camera is not rolled so" in auto.error
+        assert "leans +6.1 deg from the long straight edge across the picture" in auto.error

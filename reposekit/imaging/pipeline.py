@@ -475,25 +475,25 @@ def _base_against_level(base, roll_ref: float, bands: bool, limits) -> list[str]
     Where they disagree by more than ``max_base_disagree_deg`` one of them is not level.
     Seen from above the table a heap's bottom follows its footprint's curve (half of it
     under one slope against a wall), so the line is refused where the picture shows bands
-    (``bands``: a wall, a table top, its front; they are the level reference), or where it
-    is tilted more than ``warn_roll_deg`` (a camera rolled that far is rare, and the edge
-    says it is not). Otherwise the disagreement is a warning: a single edge found in a side
-    view is not always level.
+    (``bands``: a wall, a table top, its front; they are the level reference). A single
+    edge (a side view's floor or table edge, or a table's front alone) is level within
+    about a degree (loose grains on it, a toe in a margin strip move it by that much: 0.9
+    deg at worst in 800 generated side views), and the threshold's line under the heap
+    within a few tenths, unless it followed something else: half a footprint's curve, a
+    shadow on the wall that the threshold took in with the heap. So there a disagreement
+    over ``max_base_edge_lean_deg`` is the line's, and it is refused; a smaller one warns.
     """
     lean = base.roll_deg - roll_ref
     if abs(lean) <= limits["max_base_disagree_deg"]:
         return []
-    if bands and base.method in ("bottom", "ground"):
+    if base.method in ("bottom", "ground") and (
+            bands or abs(lean) > limits["max_base_edge_lean_deg"]):
+        limit = limits["max_base_disagree_deg" if bands else "max_base_edge_lean_deg"]
+        where = "the level edges" if bands else "the long straight edge"
         raise MeasureError(
-            f"the gray threshold's base line under the heap leans {lean:+.1f} deg from the "
-            f"level edges across the picture (limit {limits['max_base_disagree_deg']:g}): it "
-            "is not the line the heap stands on, and the flanks would be off by that much")
-    if abs(base.roll_deg) > limits["warn_roll_deg"]:
-        raise MeasureError(
-            f"the base line under the heap is tilted {base.roll_deg:+.1f} deg to the image "
-            f"rows, and the long straight edge across the picture ({roll_ref:+.2f} deg, a "
-            "table edge) says the camera is not rolled so: the heap's bottom is not a level "
-            "line here (seen from above the table it follows the footprint's curve)")
+            f"the gray threshold's base line under the heap leans {lean:+.1f} deg from "
+            f"{where} across the picture (limit {limit:g}): it is not the line the heap "
+            "stands on, and the flanks would be off by that much")
     return [f"the base line under the heap ({base.roll_deg:+.2f} deg) and the long straight "
             f"edge across the picture ({roll_ref:+.2f} deg) disagree"]
 

@@ -90,14 +90,17 @@ def _steps(sm: np.ndarray, min_step: float) -> list[tuple[float, float]]:
     return peaks
 
 
-def _step_at(sig: np.ndarray, y: float, reach: int = 3) -> float | None:
-    """Sub-pixel row of the strongest step of ``sig`` within ``reach`` rows of ``y``."""
+def _step_at(sig: np.ndarray, y: float, min_step: float, reach: int = 3) -> float | None:
+    """Sub-pixel row of the strongest step of ``sig`` within ``reach`` rows of ``y``, or
+    None where none there reaches ``min_step`` (in the units of :func:`_steps`)."""
     n = sig.shape[0]
     i0, i1 = max(2, int(y) - reach), min(n - 3, int(y) + reach + 1)
     if i1 - i0 < 3:
         return None
-    d = np.linalg.norm(sig[i0 + 2:i1 + 2] - sig[i0 - 2:i1 - 2], axis=1)
+    d = np.linalg.norm(sig[i0 + 2:i1 + 2] - sig[i0 - 2:i1 - 2], axis=1) / 2.0
     k = int(np.argmax(d))
+    if d[k] < min_step:
+        return None
     if 0 < k < d.size - 1:
         a, b, c = d[k - 1], d[k], d[k + 1]
         den = a - 2 * b + c
@@ -121,7 +124,10 @@ def _side_steps(img, x0, x1, min_step):
     strip = cv2.GaussianBlur(np.ascontiguousarray(img[:, x0:x1]).astype(np.float32), (0, 0), 1.2)
     across = np.linalg.norm(strip.reshape(n, x1 - x0, -1).std(axis=1), axis=1)
     for y, size in sorted(steps, key=lambda p: -p[1])[:16]:  # the strongest steps
-        ys = [_step_at(sub, y) for sub in subs]
+        # (a band boundary steps as much in each third of the strip; a flank or a shadow's
+        # edge crossing part of it steps in one third only, and the others' strongest
+        # change near that row is noise, at any row: not a sign of a straight edge)
+        ys = [_step_at(sub, y, 0.5 * size) for sub in subs]
         if any(v is None for v in ys):
             continue
         ys = np.asarray(ys)
