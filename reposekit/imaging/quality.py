@@ -25,8 +25,8 @@ DEFAULT_LIMITS = {
     "bend_range": (0.1, 0.9),    # heights (fractions of the flank) of that comparison
     "max_roll_deg": 10.0,
     "warn_roll_deg": 5.0,
-    "max_base_disagree_deg": 1.0,  # base line vs a level edge across the picture: warn above
-    "max_base_edge_lean_deg": 1.5,  # ... refuse above, where the edge is one (no bands)
+    "max_base_disagree_deg": 1.0,  # base line vs the level edges: refuse above (bands), warn
+    "max_base_edge_lean_deg": 1.5,  # ... vs a single level edge (no bands): refuse above
     "max_toe_tilt_deg": 2.0,       # line through the toes vs the level edges: warn above
     "max_toe_above_base": 0.1,     # a flank leaving its line this high above the base: refuse
     "max_scene_rel_rms": 0.03,     # a heap read from a bench scene: a flank this rough, refuse
