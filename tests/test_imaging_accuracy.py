@@ -155,3 +155,22 @@ def test_a_base_line_that_joined_a_shadow_on_the_wall_is_refused():
     assert lifted.ok
     assert abs(lifted.left_deg - h.truth["left_deg"]) > 2.0
     assert abs(lifted.roll_deg - h.truth["roll_deg"]) > 2.0
+
+
+def test_a_slope_against_a_wall_is_read_with_the_camera_rolled_5_deg():
+    # Single slopes against a wall, the camera rolled 4.5-6 deg (beyond the test set's 3).
+    # The wall's face falls within one image column; in the base line's frame that
+    # column's two samples lie apart by the fall times the roll's sine (19 px for a heap
+    # rolled 5 deg), which the wall test read as a slope's run: the wall side was taken for
+    # a flank, and the picture refused as "the left flank has only 1 contour points" (5 of
+    # these 26). The run is now read between the crossings.
+    cases = [p for p in (random_params(s, megapixels=(0.5, 0.9), kind="wall", max_roll_deg=6.0)
+                         for s in range(8000, 8100)) if abs(p["roll_deg"]) > 4.5]
+    assert len(cases) >= 15
+    for p in cases:
+        h = synth_heap(**p)
+        m = measure(h.image[:, :, ::-1])
+        side = "left" if p["wall_side"] == "right" else "right"
+        assert m.ok and m.mode == side, (p["seed"], m.error)
+        assert abs(getattr(m, f"{side}_deg") - h.truth[f"{side}_deg"]) < 1.0, p["seed"]
+        assert abs(m.roll_deg - p["roll_deg"]) < 0.3, p["seed"]
