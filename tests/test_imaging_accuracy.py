@@ -174,3 +174,22 @@ def test_a_slope_against_a_wall_is_read_with_the_camera_rolled_5_deg():
         assert m.ok and m.mode == side, (p["seed"], m.error)
         assert abs(getattr(m, f"{side}_deg") - h.truth[f"{side}_deg"]) < 1.0, p["seed"]
         assert abs(m.roll_deg - p["roll_deg"]) < 0.3, p["seed"]
+
+
+def test_an_outline_run_out_into_a_shadow_on_the_wall_is_refused():
+    # Side view 5376 (an unseen draw): a soft shadow on the wall beside the right flank,
+    # with the background's gradient, falls below the Otsu level (172: set between the
+    # wall and the floor with the heap, three tones in two classes), and the region runs
+    # 10-25 px out into it near the toe. The flank came out 3.7 deg off with ok: true and a
+    # warning that it is curved. There the outline lies where the image barely changes
+    # (under 7 % of the contrast per pixel along 56 % of the fitted flank; at most 2 % on
+    # the other 1395 flanks of 800 such views). The gray threshold's outline is refused
+    # where it runs so along more than 30 %.
+    h = _side_view(5376)
+    m = measure(h.image[:, :, ::-1])
+    assert not m.ok
+    assert "right flank's outline at the gray threshold runs where the image barely" in m.error
+    lifted = measure(h.image[:, :, ::-1], limits={"max_threshold_off_edge": 1.0})
+    assert lifted.ok and lifted.flanks["right"].curved
+    assert abs(lifted.right_deg - h.truth["right_deg"]) > 2.0
+    assert abs(lifted.left_deg - h.truth["left_deg"]) < 0.3

@@ -249,6 +249,9 @@ class _Reading:
     colour_step: np.ndarray | None = field(default=None, repr=False)
     #: A flank less certain than this (standard error, deg) is refused (None: no limit).
     max_se_deg: float | None = None
+    #: Each profile point's image change where the gray threshold put the outline (gray
+    #: levels per pixel over the image's contrast; the threshold's readings only).
+    edge_change: np.ndarray | None = field(default=None, repr=False)
 
 
 def _measure_into(m: Measurement, img: np.ndarray, decode_factor: float, o: dict):
@@ -445,7 +448,41 @@ def _read_binary(m, work, o, limits, px, roll_ref, scene_error, edges, bands: bo
     # those of a heap read on the table: the threshold's outline may follow a band's edge)
     return _Reading(base, x, y, split, border_left, border_right, source, warnings,
                     fit_range=o["fit_range"] or FIT_RANGE["base line"],
-                    max_se_deg=limits["max_scene_se_deg"] if suspect else None)
+                    max_se_deg=limits["max_scene_se_deg"] if suspect else None,
+                    edge_change=_edge_change(work, x, y, binfo["contrast"],
+                                             v > 0.02 * max(float(v.max(initial=0.0)), 1.0)))
+
+
+def _edge_change(work: np.ndarray, x: np.ndarray, y: np.ndarray, contrast: float,
+                 where: np.ndarray) -> np.ndarray:
+    """How fast the image changes where the threshold put each outline point: the gray
+    gradient (1 px blur, its largest within a pixel) over the image's contrast, at the
+    points ``where`` (the heap above its base line; infinite at the others).
+
+    At a heap's edge it is a large part of the contrast per pixel; where the outline
+    runs out into a soft shadow on the wall or a gradient of the background at the
+    threshold's own level, a few per cent.
+    """
+    # (read on an 11 x 11 patch around each point, not by filtering the whole picture:
+    # that took a fifth of a 12 MP measurement)
+    out = np.full(len(x), np.inf)
+    if not np.any(where):
+        return out
+    k = cv2.getGaussianKernel(7, 1.0).ravel().astype(np.float32)
+    xi = np.clip(np.round(x[where]).astype(int), 0, work.shape[1] - 1)
+    yi = np.clip(np.round(y[where]).astype(int), 0, work.shape[0] - 1)
+    padded = np.pad(work.astype(np.float32), 5, mode="reflect")
+    off = np.arange(11)
+    p = padded[(yi[:, None] + off)[:, :, None], (xi[:, None] + off)[:, None, :]]
+    p = sum(k[t] * p[:, t:t + 5, :] for t in range(7))          # blurred down the rows
+    p = sum(k[t] * p[:, :, t:t + 5] for t in range(7))          # ... and along them: 5 x 5
+    smooth = (p[:, :-2] + 2 * p[:, 1:-1] + p[:, 2:])              # Sobel, / 8: per pixel
+    gx = (smooth[:, :, 2:] - smooth[:, :, :-2]) / 8.0
+    smooth = (p[:, :, :-2] + 2 * p[:, :, 1:-1] + p[:, :, 2:])
+    gy = (smooth[:, 2:] - smooth[:, :-2]) / 8.0
+    mag = np.hypot(gx, gy).reshape(len(xi), -1).max(axis=1)    # largest within a pixel
+    out[where] = mag / max(float(contrast), 1e-6)
+    return out
 
 
 def _check_same_support(binary: _Reading, scene: _Reading) -> None:
@@ -668,6 +705,15 @@ def _finish(m: Measurement, r: _Reading, o, limits, px, x_off, y_off) -> None:
         if reason:
             failures[side] = reason
             continue
+        off_edge = _off_edge(fl, res, r, limits)
+        if off_edge > limits["max_threshold_off_edge"]:
+            failures[side] = (
+                f"the {side} flank's outline at the gray threshold runs where the image barely "
+                f"changes along {off_edge:.0%} of its fitted length (under "
+                f"{limits['min_threshold_edge']:.0%} of the contrast per pixel; limit "
+                f"{limits['max_threshold_off_edge']:.0%}): off the heap's edge, out into a "
+                "shadow or a gradient of the background at the threshold's level")
+            continue
         if r.max_se_deg is not None and res.se_deg > r.max_se_deg:
             failures[side] = (
                 f"the {side} flank, read by the gray threshold where the heap could not be "
@@ -727,6 +773,18 @@ def _finish(m: Measurement, r: _Reading, o, limits, px, x_off, y_off) -> None:
     step = max(1, x.size // 2000)
     m.profile_px = np.column_stack([x[::step] * px + x_off, y[::step] * px + y_off]).round(
         2).tolist()
+
+
+def _off_edge(fl: Flank, res: FlankResult, r: _Reading, limits) -> float:
+    """Share of a flank's fitted outline where the image barely changes (the gray
+    threshold's readings; 0 for others)."""
+    if r.edge_change is None:
+        return 0.0
+    sel = fl.window(*res.fit_range)
+    if not sel.any():
+        return 0.0
+    xi, _ = r.base.to_image(fl.u[sel], fl.v[sel])
+    return float(np.mean(np.interp(xi, r.x, r.edge_change) < limits["min_threshold_edge"]))
 
 
 def _keep_one_flank(m: Measurement, split, r: _Reading, failures: dict, o, limits) -> None:

@@ -40,6 +40,8 @@ DEFAULT_LIMITS = {
     "max_scene_bend_t": 8.0,       # ... and by this many standard errors: refuse
     "max_scene_lone_se_deg": 0.3,  # the other flank refused: this one stands alone only below
     "warn_left_out": 0.2,          # ... stretches left out of a flank's fit: warn above
+    "min_threshold_edge": 0.07,    # the gray threshold's outline: image change per px there,
+    "max_threshold_off_edge": 0.3,  # ... over the contrast, below that along more: refuse
 }
 
 
