@@ -193,3 +193,20 @@ def test_an_outline_run_out_into_a_shadow_on_the_wall_is_refused():
     assert lifted.ok and lifted.flanks["right"].curved
     assert abs(lifted.right_deg - h.truth["right_deg"]) > 2.0
     assert abs(lifted.left_deg - h.truth["left_deg"]) < 0.3
+
+
+def test_loose_grains_in_a_row_beside_a_toe_do_not_tilt_the_base_line():
+    # Side view 5009 (an unseen draw, 4 loose seeds) and 9600 (25 of them): seeds lying in a
+    # row beside a toe make a second flat edge a grain above the table's. The line resting
+    # on them and on the table at the other side held as many points as the table's own,
+    # with the table beside the toe below it (under the 5 % of the profile that rejects
+    # lines through the apex: 4.9 % for 9600), and won: 0.5 and 0.8 deg of false roll, the
+    # flanks off by as much. A side's points below a line now count against it.
+    for seed, loose in ((5009, 4), (9600, 25)):
+        p = random_params(seed, megapixels=(0.5, 0.9), kind="cone")
+        h = synth_heap(**{**p, "loose_seeds": loose})
+        m = measure(h.image[:, :, ::-1])
+        assert m.ok and m.base["method"] == "ground", seed
+        assert abs(m.roll_deg - h.truth["roll_deg"]) < 0.1, (seed, m.roll_deg)
+        for side in ("left", "right"):
+            assert abs(getattr(m, f"{side}_deg") - h.truth[f"{side}_deg"]) < 0.6, (seed, side)

@@ -117,15 +117,19 @@ def _ground(region: np.ndarray, tol: float, max_roll_deg: float, seed: int = 0
         if ok.any():
             il, ir, slope = il[ok], ir[ok], slope[ok]
             icpt = yu[il] - slope * xu[il]
-            res = np.abs(yu[None, :] - (icpt[:, None] + slope[:, None] * xu[None, :]))
-            inl = res < tol
-            # Each side must hold part of the line (a bed on one side only does not).
-            score = np.minimum((inl & left).sum(axis=1), (inl & right).sum(axis=1))
-            # ... and the heap stands on it: hardly any profile point lies below it (this
-            # rejects lines through the rounded apex).
-            below = (yu[None, :] > icpt[:, None] + slope[:, None] * xu[None, :] + tol).mean(
-                axis=1)
-            score = np.where(below < 0.05, score, 0)
+            res = yu[None, :] - (icpt[:, None] + slope[:, None] * xu[None, :])
+            inl = np.abs(res) < tol
+            under = res > tol                 # (rows grow downward)
+            # Each side must hold part of the line (a bed on one side only does not), and
+            # the heap and what lies beside it stand on the line: each side's points below
+            # it count against it. (Loose grains in a row beside a toe make a second flat
+            # edge a grain above the table's: a line resting on them and on the table at the
+            # other side holds as many points, with the table beside the toe below it.)
+            score = np.minimum((inl & left).sum(axis=1) - (under & left).sum(axis=1),
+                               (inl & right).sum(axis=1) - (under & right).sum(axis=1))
+            # ... and hardly any profile point lies below it (this rejects lines through
+            # the rounded apex).
+            score = np.where(under.mean(axis=1) < 0.05, score, 0)
             k = int(np.argmax(score))
             on = inl[k]
             if score[k] >= max(5, 0.02 * xu.size):
