@@ -104,4 +104,4 @@ def test_a_base_line_along_half_a_footprint_is_not_taken_for_a_rolled_camera():
     auto = measure(sc.image[:, :, ::-1])
     assert not auto.ok or abs(auto.left_deg - t["left_deg"]) < 1.0
     if not auto.ok:
-        assert "leans +6.1 deg from the long straight edge across the picture" in auto.error
+        assert "from the long straight edge across the picture (limit 1.5)" in auto.error
