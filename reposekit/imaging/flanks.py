@@ -174,22 +174,21 @@ def _wall_foot(d: np.ndarray, vs: np.ndarray, top: float) -> int:
     return j if vs[j] >= 0.3 * top else 0   # (a wall falling to the table: not a foot)
 
 
-def _run_between(d: np.ndarray, vs: np.ndarray, upper: float, lower: float, i0: int
-                 ) -> float:
-    """Distance ``d`` run, walking out from index ``i0`` (the first sample below ``upper``),
-    while the profile ``vs`` falls from ``upper`` to ``lower``, both crossings interpolated
-    between samples (the rest of the profile, when it never falls that low)."""
-    def crossing(level, start):
-        below = np.flatnonzero(vs[start:] < level)
+def _run_between(d: np.ndarray, vs: np.ndarray, upper: float, lower: float) -> float:
+    """Distance ``d`` run while the profile ``vs`` first falls from ``upper`` to ``lower``,
+    each crossing interpolated between samples (to the profile's end where it never falls
+    that low)."""
+    def crossing(level):
+        below = np.flatnonzero(vs < level)
         if below.size == 0:
             return float(d[-1])
-        k = start + int(below[0])
+        k = int(below[0])
         if k == 0:
             return float(d[0])
         t = (vs[k - 1] - level) / max(vs[k - 1] - vs[k], 1e-9)
         return float(d[k - 1] + t * (d[k] - d[k - 1]))
 
-    return abs(crossing(lower, i0) - crossing(upper, max(i0 - 1, 0)))
+    return abs(crossing(lower) - crossing(upper))
 
 
 def _side(side: str, u, v, vs, apex_u, apex_v, at_border, wall_top: bool = False
@@ -222,7 +221,7 @@ def _side(side: str, u, v, vs, apex_u, apex_v, at_border, wall_top: bool = False
     # between where it crosses those heights: a wall's face falls within one image column,
     # and with the camera rolled that column's two samples lie apart along the base line,
     # by the fall times the roll's sine: 19 px for a 0.2 megapixel heap rolled 5 deg.)
-    if _run_between(d, vss, 0.5 * apex_v, 0.2 * apex_v, i_half) < 0.08 * apex_v:
+    if _run_between(d, vss, 0.5 * apex_v, 0.2 * apex_v) < 0.08 * apex_v:
         return None, "wall"  # the drop is inside the picture, so it is not the frame
     # Beyond the flank something high again (the far wall of a channel, a frame merged
     # with the bed) is not part of it: stop the side there. Only a rise back over half the

@@ -780,11 +780,18 @@ def _off_edge(fl: Flank, res: FlankResult, r: _Reading, limits) -> float:
     threshold's readings; 0 for others)."""
     if r.edge_change is None:
         return 0.0
-    sel = fl.window(*res.fit_range)
+    sel, xi = _window_columns(fl, res, r)
     if not sel.any():
         return 0.0
-    xi, _ = r.base.to_image(fl.u[sel], fl.v[sel])
     return float(np.mean(np.interp(xi, r.x, r.edge_change) < limits["min_threshold_edge"]))
+
+
+def _window_columns(fl: Flank, res: FlankResult, r: _Reading):
+    """A flank's points in its fitted window, and their image columns (where the reading's
+    per-profile-point arrays are read)."""
+    sel = fl.window(*res.fit_range)
+    xi, _ = r.base.to_image(fl.u[sel], fl.v[sel])
+    return sel, xi
 
 
 def _keep_one_flank(m: Measurement, split, r: _Reading, failures: dict, o, limits) -> None:
@@ -935,8 +942,7 @@ def _untraced_flanks(flanks: dict, split, r: _Reading, limits, height, px,
         if r.step is None:
             continue
         fl = getattr(split, side)
-        sel = fl.window(*res.fit_range)
-        xi, _ = r.base.to_image(fl.u[sel], fl.v[sel])
+        sel, xi = _window_columns(fl, res, r)
         weak = np.interp(xi, r.x, r.step) < limits["min_scene_edge_step"]
         out = left_out[side][sel]
         untraced = float(np.mean(weak | out))

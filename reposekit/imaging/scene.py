@@ -77,34 +77,42 @@ def _strip_signal(img: np.ndarray, x0: int, x1: int) -> np.ndarray:
     return sig.reshape(sig.shape[0], -1)
 
 
+def _step_strength(sig: np.ndarray) -> np.ndarray:
+    """Each row's colour step in a (smoothed) row signal: half the colour distance between
+    the rows two above and two below it (0 within two rows of either end)."""
+    d = np.zeros(sig.shape[0])
+    d[2:-2] = np.linalg.norm(sig[4:] - sig[:-4], axis=1) / 2.0
+    return d
+
+
+def _vertex(a: float, b: float, c: float) -> float:
+    """Offset of the top of the parabola through three samples from the middle one."""
+    den = a - 2 * b + c
+    return 0.5 * (a - c) / den if den < 0 else 0.0
+
+
 def _steps(sm: np.ndarray, min_step: float) -> list[tuple[float, float]]:
     """Sub-pixel rows and sizes of the colour steps in a (smoothed) row signal."""
-    d = np.zeros(sm.shape[0])
-    d[2:-2] = np.linalg.norm(sm[4:] - sm[:-4], axis=1) / 2.0
+    d = _step_strength(sm)
     peaks = []
     for i in np.flatnonzero((d[1:-1] >= d[:-2]) & (d[1:-1] > d[2:]) & (d[1:-1] > min_step)) + 1:
-        a, b, c = d[i - 1], d[i], d[i + 1]
-        den = a - 2 * b + c
-        off = 0.5 * (a - c) / den if den < 0 else 0.0
-        peaks.append((float(i + off), float(b)))
+        peaks.append((float(i + _vertex(d[i - 1], d[i], d[i + 1])), float(d[i])))
     return peaks
 
 
-def _step_at(sig: np.ndarray, y: float, min_step: float, reach: int = 3) -> float | None:
-    """Sub-pixel row of the strongest step of ``sig`` within ``reach`` rows of ``y``, or
-    None where none there reaches ``min_step`` (in the units of :func:`_steps`)."""
-    n = sig.shape[0]
+def _step_at(d: np.ndarray, y: float, min_step: float, reach: int = 3) -> float | None:
+    """Sub-pixel row of the strongest step within ``reach`` rows of ``y``, or None where
+    none there reaches ``min_step`` (``d``: the signal's :func:`_step_strength`)."""
+    n = d.shape[0]
     i0, i1 = max(2, int(y) - reach), min(n - 3, int(y) + reach + 1)
     if i1 - i0 < 3:
         return None
-    d = np.linalg.norm(sig[i0 + 2:i1 + 2] - sig[i0 - 2:i1 - 2], axis=1) / 2.0
-    k = int(np.argmax(d))
-    if d[k] < min_step:
+    w = d[i0:i1]
+    k = int(np.argmax(w))
+    if w[k] < min_step:
         return None
-    if 0 < k < d.size - 1:
-        a, b, c = d[k - 1], d[k], d[k + 1]
-        den = a - 2 * b + c
-        return float(i0 + k + (0.5 * (a - c) / den if den < 0 else 0.0))
+    if 0 < k < w.size - 1:
+        return float(i0 + k + _vertex(w[k - 1], w[k], w[k + 1]))
     return float(i0 + k)
 
 
@@ -112,8 +120,9 @@ def _side_steps(img, x0, x1, min_step):
     """Steps of one margin strip: row, colour step vector, local tilt (deg), straightness."""
     sig = cv2.GaussianBlur(_strip_signal(img, x0, x1), (1, 0), 1.2).reshape(img.shape[0], -1)
     thirds = np.linspace(x0, x1, 4).astype(int)
-    subs = [cv2.GaussianBlur(_strip_signal(img, a, max(a + 1, b)), (1, 0), 1.2).reshape(
-        img.shape[0], -1) for a, b in zip(thirds[:-1], thirds[1:], strict=True)]
+    subs = [_step_strength(cv2.GaussianBlur(_strip_signal(img, a, max(a + 1, b)), (1, 0),
+                                            1.2).reshape(img.shape[0], -1))
+            for a, b in zip(thirds[:-1], thirds[1:], strict=True)]
     cx = 0.5 * (thirds[:-1] + thirds[1:])
     n = sig.shape[0]
     out = []
