@@ -1,12 +1,16 @@
-"""Accuracy of ``measure`` on generated bench scenes (:mod:`reposekit.synth_scenes`).
+"""Accuracy of ``measure`` on generated bench scenes (:mod:`reposekit.synth_scenes`) and side
+views (:mod:`reposekit.synth`, ``--kind side``).
 
 Prints one JSON object: for each set of seeds, how many scenes were measured, the flank
 errors (mean and worst of |measured - truth|, deg), the worst antisymmetric part
 (left error - right error) / 2, the worst error of the camera roll, the flanks more than
-1 and 2 deg off with ``ok: true``, the scenes measured by one flank the other refused
-(``one_flank_refused``), and each refusal's reason; the time taken and the
-versions. The truths are geometric (the tangent lines of the projected cone), so these
-are the figures quoted in ``docs/measurement.md`` for issues 16 and 19.
+1 and 2 deg off with ``ok: true``, how honest the standard errors are (the rms of error
+over standard error, ``error_over_se_rms``, and the share of flanks within two standard
+errors, ``within_2se_share``: 1 and 0.95 for honest ones), the scenes measured by one flank
+the other refused (``one_flank_refused``), and each refusal's reason; the time taken and the
+versions. The truths are geometric (the tangent lines of the projected cone; the drawn
+lines of a side view), so these are the figures quoted in ``docs/measurement.md`` for issues
+16 and 19.
 
 Usage::
 
@@ -15,6 +19,7 @@ Usage::
     python benchmarks/scene_accuracy.py --kind shadow --seeds 0-59 --noise 1.0
     python benchmarks/scene_accuracy.py --kind bench --seeds 100-159 --lift-gates
     python benchmarks/scene_accuracy.py --kind bench --box alternate --flanks named
+    python benchmarks/scene_accuracy.py --kind side             # side views 5000-5399,6000-6399
 
 ``--noise`` and ``--jpeg-quality`` (0: no JPEG) override what each scene drew; ``--ideal``
 draws each scene's heap, grains and camera as drawn but black seeds on a white table before a
@@ -24,7 +29,10 @@ of the outline meets;
 ``--lift-gates`` lifts the scene gates (rms, standard error, weak step, half fitted) to show
 what the refused scenes would have given. ``--box`` stands a box's wall at each heap's top
 (``scene_photo(box=...)``); ``--flanks named`` then asks for the one flank by name, and
-``spurious_flank`` lists any flank measured where the box stands.
+``spurious_flank`` lists any flank measured where the box stands (or, in a side view, where
+the wall stands). ``--kind side`` draws ``synth.random_params(seed, megapixels=(0.5, 0.9))``,
+a slope against a wall for seeds 3 mod 4, with ``--noise`` and ``--jpeg-quality`` as
+overrides.
 """
 
 from __future__ import annotations
@@ -57,14 +65,26 @@ def _seeds(text: str) -> list[int]:
     return out
 
 
+def side_view(seed: int, override: dict):
+    """The ``--kind side`` picture of ``seed``: a :func:`reposekit.synth.synth_heap` side
+    view, a single slope against a wall for one seed in four, 0.5-0.9 megapixels."""
+    from reposekit.synth import random_params, synth_heap
+
+    kind = "wall" if seed % 4 == 3 else "cone"
+    return synth_heap(**{**random_params(seed, megapixels=(0.5, 0.9), kind=kind), **override})
+
+
 def _one(job) -> dict:
     from reposekit.imaging import measure
     from reposekit.synth_scenes import random_scene, scene_photo
 
     kind, seed, override, limits, box, flanks = job
-    if box == "alternate":
-        box = "right" if seed % 2 == 0 else "left"
-    sc = scene_photo(**{**random_scene(seed, kind), **override, "box": box})
+    if kind == "side":
+        sc = side_view(seed, override)
+    else:
+        if box == "alternate":
+            box = "right" if seed % 2 == 0 else "left"
+        sc = scene_photo(**{**random_scene(seed, kind), **override, "box": box})
     if flanks == "named":
         flanks = "auto" if box is None else ("left" if box == "right" else "right")
     m = measure(sc.image[:, :, ::-1], limits=limits, flanks=flanks)
@@ -77,8 +97,9 @@ def _one(job) -> dict:
         got = getattr(m, f"{side}_deg")
         out[f"{side}_err"] = None if got is None or t[f"{side}_deg"] is None else (
             got - t[f"{side}_deg"])
+        out[f"{side}_se"] = getattr(m, f"{side}_se_deg")
         if got is not None and t[f"{side}_deg"] is None:
-            out["spurious"].append(side)   # a flank where the box stands
+            out["spurious"].append(side)   # a flank where the box or wall stands
     return out
 
 
@@ -103,6 +124,12 @@ def summarize(rows: list[dict]) -> dict:
                        if w > 1.0],
             over_2deg=[[r["seed"], round(float(w), 3)] for r, w in zip(ok, worst, strict=True)
                        if w > 2.0])
+        z = np.array([r[f"{side}_err"] / r[f"{side}_se"] for r in ok for side in ("left", "right")
+                      if r[f"{side}_err"] is not None and r.get(f"{side}_se")])
+        if z.size:
+            # How honest the standard errors are: 1 and 95 % where they are.
+            out.update(error_over_se_rms=float(np.sqrt(np.mean(z * z))),
+                       within_2se_share=float(np.mean(np.abs(z) <= 2.0)))
         two = [r for r in ok if r["left_err"] is not None and r["right_err"] is not None]
         if two:
             anti = np.array([abs(r["left_err"] - r["right_err"]) / 2 for r in two])
@@ -117,7 +144,8 @@ def summarize(rows: list[dict]) -> dict:
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--kind", choices=["shadow", "bench", "both"], default="both")
+    p.add_argument("--kind", choices=["shadow", "bench", "both", "side"], default="both",
+                   help="side: reposekit.synth side views instead of bench scenes")
     p.add_argument("--seeds", default=None,
                    help="ranges such as 0-59,1000-1059 (default: each kind's test set)")
     p.add_argument("--noise", type=float, default=None)
@@ -131,6 +159,8 @@ def main(argv=None) -> int:
                    help="named: ask for the flank away from the box by name")
     p.add_argument("--jobs", type=int, default=2)
     args = p.parse_args(argv)
+    if args.kind == "side" and (args.ideal or args.box):
+        p.error("--ideal and --box draw bench scenes: they do not apply to --kind side")
 
     import cv2
 
@@ -145,7 +175,7 @@ def main(argv=None) -> int:
         override.update(IDEAL)
     limits = LIFTED if args.lift_gates else None
     kinds = ["shadow", "bench"] if args.kind == "both" else [args.kind]
-    test_sets = {"shadow": "0-59", "bench": "100-159"}
+    test_sets = {"shadow": "0-59", "bench": "100-159", "side": "5000-5399,6000-6399"}
     t0 = time.perf_counter()
     sets = []
     with Pool(args.jobs) if args.jobs > 1 else nullcontext() as pool:

@@ -94,3 +94,42 @@ def test_the_ideal_scenes_keep_each_heap_and_camera(script):
     # black seeds on a white table: the heap is the darkest thing above the table's front
     ax, ay = (int(round(v)) for v in ideal.truth["apex_px"])
     assert ideal.image[ay + 6, ax].mean() < 80 < ideal.image[ay - 6, ax].mean()
+
+
+def test_the_standard_errors_honesty_is_summarized(script):
+    rows = [{"seed": 1, "ok": True, "left_err": 0.2, "right_err": -0.9, "roll_err": 0.0,
+             "left_se": 0.1, "right_se": 0.3},
+            {"seed": 2, "ok": True, "left_err": 0.5, "right_err": None, "roll_err": 0.0,
+             "left_se": 0.1, "right_se": None}]
+    s = script.summarize(rows)
+    z = np.array([2.0, -3.0, 5.0])
+    assert s["error_over_se_rms"] == pytest.approx(np.sqrt(np.mean(z * z)))
+    assert s["within_2se_share"] == pytest.approx(1 / 3)
+
+
+def test_side_views_are_those_of_synth(script, capsys):
+    from reposekit.imaging import measure
+    from reposekit.synth import random_params, synth_heap
+
+    assert script.main(["--kind", "side", "--seeds", "5002-5003", "--jobs", "1"]) == 0
+    (s,) = json.loads(capsys.readouterr().out)["sets"]
+    errs, z = [], []
+    for seed, kind in ((5002, "cone"), (5003, "wall")):
+        h = synth_heap(**random_params(seed, megapixels=(0.5, 0.9), kind=kind))
+        m = measure(h.image[:, :, ::-1])
+        assert m.ok
+        for side in ("left", "right"):
+            if h.truth[f"{side}_deg"] is not None:
+                e = getattr(m, f"{side}_deg") - h.truth[f"{side}_deg"]
+                errs.append(abs(e))
+                z.append(e / getattr(m, f"{side}_se_deg"))
+    assert len(errs) == 3    # a cone's two flanks and the slope against the wall
+    assert s["measured"] == 2 and s["flank_error_worst_deg"] == pytest.approx(max(errs))
+    assert s["flank_error_mean_deg"] == pytest.approx(np.mean(errs))
+    assert s["error_over_se_rms"] == pytest.approx(np.sqrt(np.mean(np.square(z))))
+    assert s["spurious_flank"] == []
+
+
+def test_bench_scene_options_are_refused_for_side_views(script):
+    with pytest.raises(SystemExit):
+        script.main(["--kind", "side", "--ideal", "--seeds", "5000"])
