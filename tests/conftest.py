@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
@@ -131,6 +132,22 @@ def _measure_scenes(kind: str, seeds, **override) -> list:
 def measure_scenes():
     """:func:`_measure_scenes`, for the scene and shadow test sets."""
     return _measure_scenes
+
+
+def _se_honesty(results) -> tuple[float, float, int]:
+    """Over the flanks of ``(truth, measurement)`` pairs measured where the truth has an
+    angle: the rms of error over standard error, the share within two standard errors, and
+    the number of flanks (1, 0.95 and any for honest standard errors)."""
+    z = np.array([(getattr(m, f"{s}_deg") - t[f"{s}_deg"]) / getattr(m, f"{s}_se_deg")
+                  for t, m in results if m.ok for s in ("left", "right")
+                  if getattr(m, f"{s}_deg") is not None and t[f"{s}_deg"] is not None])
+    return float(np.sqrt(np.mean(z * z))), float(np.mean(np.abs(z) <= 2.0)), int(z.size)
+
+
+@pytest.fixture(scope="session")
+def se_honesty():
+    """:func:`_se_honesty`, for the accuracy tests' standard errors."""
+    return _se_honesty
 
 
 def _assert_flank_refused(m, side: str, reason: str, truth: dict) -> None:

@@ -105,16 +105,13 @@ def test_straight_flanks_are_not_flagged_curved(results):
     assert len(curved) <= 0.1 * len(results)
 
 
-def test_standard_errors_are_honest(results):
-    # |error| / se should scatter like a standard normal, not be many sigmas.
-    z = []
-    for _, t, m in results:
-        for side in ("left", "right"):
-            if t[f"{side}_deg"] is not None:
-                z.append((getattr(m, f"{side}_deg") - t[f"{side}_deg"])
-                         / getattr(m, f"{side}_se_deg"))
-    z = np.abs(z)
-    assert np.median(z) < 3.0
+def test_standard_errors_are_honest(results, se_honesty):
+    # Error over standard error scatters like a standard normal: rms near 1, about 95 %
+    # within two. (The line fit's own standard error alone gave rms 1.34 and 87 % here: a
+    # flank's error does not shrink below about 0.12 deg with more outline points.)
+    rms, within_2, n = se_honesty([(t, m) for _, t, m in results])
+    assert n >= 100
+    assert 0.75 <= rms <= 1.2 and within_2 >= 0.9
 
 
 def _side_view(seed):

@@ -64,6 +64,14 @@ def test_flank_errors_worst_within_acceptance(results):
     assert err.max() <= 1.0, f"worst {err.max():.3f} deg"
 
 
+def test_standard_errors_are_honest(results, se_honesty):
+    # The bench scenes 100-159: error over standard error rms near 1 and about 95 % within two
+    # standard errors (the line fit's own standard error alone: rms 1.66, 81 %).
+    rms, within_2, n = se_honesty(results)
+    assert n >= 100
+    assert 0.75 <= rms <= 1.2 and within_2 >= 0.88
+
+
 def test_refusals_say_the_heap_could_not_be_told_from_the_table(results):
     # The scenes refused are those where the heap's outline cannot be told from the
     # table and wall: each reason says so (a ragged outline, a weak step from the bands,
@@ -191,7 +199,7 @@ def test_a_threshold_reading_where_the_bands_hid_the_heap_must_be_as_certain(hid
     assert "read by the gray threshold where the heap could not be told" in m.error
     assert m.left_deg is None and m.right_deg is None
     lifted = measure(sc.image[:, :, ::-1], limits={"max_scene_se_deg": 9.0})
-    assert lifted.ok and min(lifted.left_se_deg, lifted.right_se_deg) > 0.7
+    assert lifted.ok and min(f.fit_se_deg for f in lifted.flanks.values()) > 0.7
     assert any("could not be separated from them" in w for w in lifted.warnings)
     assert abs(lifted.right_deg - sc.truth["right_deg"]) > 2.0
 
@@ -205,7 +213,7 @@ def test_an_outline_that_leaves_its_angle_uncertain_is_refused(assert_flank_refu
     m = measure(sc.image[:, :, ::-1])
     assert_flank_refused(m, "right", "its angle is uncertain by 0.9", sc.truth)
     lifted = measure(sc.image[:, :, ::-1], limits={"max_scene_se_deg": 9.0})
-    assert lifted.ok and lifted.right_se_deg > 0.7
+    assert lifted.ok and lifted.flanks["right"].fit_se_deg > 0.7
     assert abs(lifted.right_deg - sc.truth["right_deg"]) > 2.0
 
 
@@ -254,7 +262,7 @@ def test_a_lone_flank_not_traced_more_certainly_than_the_gate_asks_is_refused():
     assert not m.ok and "not certain enough to stand for the heap" in m.error
     assert "the right flank's outline could not be traced cleanly" in m.error
     lifted = measure(sc.image[:, :, ::-1], limits={"max_scene_lone_se_deg": 0.7})
-    assert lifted.ok and lifted.mode == "left" and lifted.left_se_deg > 0.3
+    assert lifted.ok and lifted.mode == "left" and lifted.flanks["left"].fit_se_deg > 0.3
     assert abs(lifted.left_deg - sc.truth["left_deg"]) > 1.0
 
 

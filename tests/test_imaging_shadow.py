@@ -66,6 +66,14 @@ def test_flank_errors_worst_within_acceptance(results):
     assert np.nanmax(err) <= 1.0, f"worst {np.nanmax(err):.3f} deg"
 
 
+def test_standard_errors_are_honest(results, se_honesty):
+    # The shadow scenes 0-59: error over standard error rms near 1 and about 95 % within two
+    # standard errors (the line fit's own standard error alone: rms 1.69, 82 %).
+    rms, within_2, n = se_honesty(results)
+    assert n >= 100
+    assert 0.75 <= rms <= 1.2 and within_2 >= 0.88
+
+
 def test_antisymmetric_part_stays_bounded(results):
     # What holds today (see the xfail below for the bound).
     e = _errors(results)
@@ -204,5 +212,5 @@ def test_an_unseen_shadow_scene_gets_no_angle_two_degrees_off_with_ok_true(
     assert_flank_refused(m, "left", "its angle is uncertain by", t)
     sc = scene_photo(**random_scene(1302, "shadow"))
     lifted = measure(sc.image[:, :, ::-1], limits={"max_scene_se_deg": 0.7})
-    assert lifted.ok and 0.5 < lifted.left_se_deg <= 0.7
+    assert lifted.ok and 0.5 < lifted.flanks["left"].fit_se_deg <= 0.7
     assert abs(lifted.left_deg - t["left_deg"]) > 2.0

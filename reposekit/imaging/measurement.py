@@ -38,6 +38,8 @@ class FlankResult:
 
     side: str
     deg: float
+    #: Standard error of ``deg``: the line fit's (``fit_se_deg``) and the outline's floor
+    #: (``pipeline.OUTLINE_FLOOR_DEG``) in quadrature.
     se_deg: float
     rms_px: float
     r2: float
@@ -57,6 +59,9 @@ class FlankResult:
     #: Share of the points in the lower and upper half of the fit window (by height) that
     #: the line rests on (not left out, not the biweight's outliers).
     fitted_share: tuple[float, float] | None = None
+    #: Standard error of the line fit alone (its residuals' scatter, corrected for their
+    #: correlation along the outline): what the quality gates on a flank's scatter read.
+    fit_se_deg: float | None = None
 
     def to_dict(self) -> dict:
         d = dict(self.__dict__)
@@ -84,7 +89,8 @@ class Measurement:
     mean_deg : float or None
         Mean of the flanks measured.
     left_se_deg, right_se_deg, mean_se_deg : float or None
-        Standard errors from the fits.
+        Standard errors: each flank's line fit's and the floor of its outline
+        (``pipeline.OUTLINE_FLOOR_DEG``, 0.12 deg) in quadrature; the mean's from both.
     mode : str or None
         ``"both"``, ``"left"`` or ``"right"`` (the flanks measured).
     height_px, width_px : float or None

@@ -48,6 +48,16 @@ __all__ = ["measure", "measure_image", "validate_options", "DEFAULTS", "FIT_RANG
 #: the footprint's curve.
 FIT_RANGE = {"base line": (0.2, 0.8), "straight flank": (0.06, 0.9)}
 
+#: The part of a flank's angle error that no fit's residuals show (deg), added in
+#: quadrature to the line fit's standard error. Over thousands of generated flanks with
+#: known angles the fit's own standard error was honest for short, rough outlines and
+#: too small by up to 2 times for long, smooth ones: the error does not shrink below
+#: about this with more points (the grains' arrangement and the outline's placement
+#: tilt a line by what looks like a line, not scatter). The floor that makes the errors
+#: over standard errors normal was 0.095 deg in ideal contrast, 0.115 on `synth` side
+#: views, 0.12 on shadow scenes and 0.13 on bench scenes (docs/measurement.md).
+OUTLINE_FLOOR_DEG = 0.12
+
 DEFAULTS = {
     "threshold": "otsu", "polarity": "auto", "fit_range": "auto", "window": "fixed",
     "flanks": "auto", "roi": None, "scale": None, "perspective": None, "base": "auto",
@@ -714,11 +724,12 @@ def _finish(m: Measurement, r: _Reading, o, limits, px, x_off, y_off) -> None:
                 f"{limits['max_threshold_off_edge']:.0%}): off the heap's edge, out into a "
                 "shadow or a gradient of the background at the threshold's level")
             continue
-        if r.max_se_deg is not None and res.se_deg > r.max_se_deg:
+        if r.max_se_deg is not None and res.fit_se_deg > r.max_se_deg:
             failures[side] = (
                 f"the {side} flank, read by the gray threshold where the heap could not be "
-                f"told from the picture's bands, is uncertain by {res.se_deg:.2f} deg "
-                f"(standard error, limit {r.max_se_deg:g} as for a heap read on the table): "
+                f"told from the picture's bands, is uncertain by {res.fit_se_deg:.2f} deg "
+                f"(its line fit's standard error, limit {r.max_se_deg:g} as for a heap read "
+                "on the table): "
                 "its outline there may be a band's edge, not the heap's")
             continue
         m.flanks[side] = res
@@ -814,7 +825,7 @@ def _keep_one_flank(m: Measurement, split, r: _Reading, failures: dict, o, limit
             and len(kept) == 1):
         (side, reason), = failures.items()
         lone = m.flanks[kept[0]]
-        if lone.se_deg <= limits["max_scene_lone_se_deg"]:
+        if lone.fit_se_deg <= limits["max_scene_lone_se_deg"]:
             m.flanks.pop(side, None)
             m.refused_flanks = {side: reason}
             m.warnings.append(f"only the {kept[0]} flank was measured; the {side} one was "
@@ -822,8 +833,8 @@ def _keep_one_flank(m: Measurement, split, r: _Reading, failures: dict, o, limit
             return
         failures[kept[0]] = (
             f"the {kept[0]} flank alone is not certain enough to stand for the heap "
-            f"(standard error {lone.se_deg:.2f} deg, limit {limits['max_scene_lone_se_deg']:g} "
-            "for a flank whose other one was refused)")
+            f"(its line fit's standard error {lone.fit_se_deg:.2f} deg, limit "
+            f"{limits['max_scene_lone_se_deg']:g} for a flank whose other one was refused)")
     raise MeasureError("; ".join(failures.values()))
 
 
@@ -902,12 +913,12 @@ def _untraced_flanks(flanks: dict, split, r: _Reading, limits, height, px,
                 f"{limits['max_scene_rel_rms']:.1%}): the heap is too close to them in "
                 "colour and texture")
             continue
-        if res.se_deg > limits["max_scene_se_deg"]:
+        if res.fit_se_deg > limits["max_scene_se_deg"]:
             reasons[side] = (
                 f"the {side} flank's outline, traced against the table and wall, scatters so "
-                f"that its angle is uncertain by {res.se_deg:.2f} deg (standard error, limit "
-                f"{limits['max_scene_se_deg']:g}): the heap is too close to them in colour and "
-                "texture")
+                f"that its angle is uncertain by {res.fit_se_deg:.2f} deg (its line fit's "
+                f"standard error, limit {limits['max_scene_se_deg']:g}): the heap is too close "
+                "to them in colour and texture")
             continue
         half = min(res.fitted_share) if res.fitted_share else 1.0
         if half < limits["min_scene_half_fitted"]:
@@ -1028,7 +1039,9 @@ def _fit_flank(fl: Flank, fit_range, o, limits, height, px, to_img, grain_px=Non
     xi, yi = to_img(u_ends, v_ends)
     toe_x, toe_y = to_img(fl.toe_u, fl.bed_v)
     res = FlankResult(
-        side=fl.side, deg=abs(fit.angle_deg), se_deg=fit.se_deg, rms_px=fit.rms_px * px,
+        side=fl.side, deg=abs(fit.angle_deg),
+        se_deg=float(np.hypot(fit.se_deg, OUTLINE_FLOOR_DEG)), fit_se_deg=fit.se_deg,
+        rms_px=fit.rms_px * px,
         r2=fit.r2, n_points=fit.n, n_eff=fit.n_eff, fit_range=(lo, hi),
         line_px=((float(xi[0]), float(yi[0])), (float(xi[1]), float(yi[1]))),
         curvature_deg=curv["delta_deg"], curvature_t=curv["t"], curved=curved,

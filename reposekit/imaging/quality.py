@@ -30,7 +30,7 @@ DEFAULT_LIMITS = {
     "max_toe_tilt_deg": 2.0,       # line through the toes vs the level edges: warn above
     "max_toe_above_base": 0.1,     # a flank leaving its line this high above the base: refuse
     "max_scene_rel_rms": 0.03,     # a heap read from a bench scene: a flank this rough, refuse
-    "max_scene_se_deg": 0.4,       # ... or its angle this uncertain (standard error), refuse
+    "max_scene_se_deg": 0.4,       # ... or its angle this uncertain (line fit's se), refuse
     "min_scene_edge_step": 3.0,    # ... its outline's step from the bands, in their noise
     "max_scene_weak_edge": 0.3,    # ... weaker than that, or left out, along more: refuse
     "max_scene_texture_only": 0.5,  # ... of the bands' colour (texture alone) along more: refuse
