@@ -612,3 +612,34 @@ def test_front_edge_is_not_a_line_of_the_tables_pattern_under_the_heap():
     assert _front_edge(differs, edges, g, 48, 352) == 1
     differs[152:260, 48:352] = True          # a patterned cloth under the front edge
     assert _front_edge(differs, edges, g, 48, 352) == 1
+
+
+def test_a_heap_seen_level_with_the_table_is_read_by_the_bands_colours():
+    # The camera level with the table: its top is seen edge-on, one level edge. The gray
+    # threshold read such pictures first, one level for the whole picture, and the light
+    # across the heap moved its outline: seen level, bench 4086 came out 1.05 deg off, 1162
+    # 0.56, 1173 0.43, 105 0.37 (the 25 of 299 scenes read so: 0.14-0.19 deg mean). Read as
+    # heaps standing on the edge, their outlines placed by the colours on either side: all
+    # within 0.3 deg.
+    for seed in (4086, 1162, 1173, 105):
+        sc = scene_photo(**{**random_scene(seed, "bench"), "elevation_deg": 0.0})
+        m = measure(sc.image[:, :, ::-1])
+        assert m.ok and m.base["method"] == "toes on level edges", (seed, m.error)
+        assert len(m.base["level_edges"]) == 1
+        for side in ("left", "right"):
+            assert abs(getattr(m, f"{side}_deg") - sc.truth[f"{side}_deg"]) < 0.3, (seed, side)
+
+
+def test_a_crop_that_leaves_one_level_edge_reads_the_same_heap():
+    # Bench scene 156, the camera level with the table, cropped by 4 % on the left and 2 %
+    # at the top: a check cloth's row, a level edge in the full picture, no longer steps in
+    # every third of the margin strip, and one level edge is left. Read by the gray
+    # threshold, the flanks came out 1.18 and -0.82 deg off (0.27 and -0.30 uncropped).
+    sc = scene_photo(**random_scene(156, "bench"))
+    img = sc.image[:, :, ::-1]
+    h, w = img.shape[:2]
+    full = measure(img)
+    crop = measure(np.ascontiguousarray(img[int(0.02 * h):, int(0.04 * w):]))
+    assert len(full.base["level_edges"]) == 2 and len(crop.base["level_edges"]) == 1
+    assert crop.ok and crop.base["method"] == "toes on level edges"
+    assert abs(crop.left_deg - full.left_deg) < 0.1 and abs(crop.right_deg - full.right_deg) < 0.1

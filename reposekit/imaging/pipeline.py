@@ -302,9 +302,9 @@ def _measure_into(m: Measurement, img: np.ndarray, decode_factor: float, o: dict
         scene_reading, scene_error = _try_scene(m, *scene_args)
     if scene_error is not None or not is_scene:
         before = _unread(m)
-        # One level edge only (a table top of the wall's colour, seen from just above it):
-        # read first by the threshold, as a side view on a table edge; what stands on that
-        # edge may still be read as on a table where that fails or finds a wall.
+        # One level edge only (the table top seen edge-on, the camera level with it, or a
+        # table top of the wall's colour): read first by the threshold, as a side view on a
+        # table edge; what stands on that edge may still be read as on a table.
         one_edge = len(bands) == 1 and o["base"] == "auto" and img.ndim == 3
         try:
             reading = _read_binary(m, work, o, limits, px, roll_ref, scene_error, edges,
@@ -313,17 +313,26 @@ def _measure_into(m: Measurement, img: np.ndarray, decode_factor: float, o: dict
                 _check_same_support(reading, scene_reading)
             m.warnings += reading.warnings
             _finish(m, reading, o, limits, px, x_off, y_off)
-            # One slope against a wall, on a table edge: if what stands on that edge reads
-            # as a heap with two flanks, there was no wall (the threshold lost the other
+            # Read as standing on that edge, a heap with two flanks has its outline placed
+            # by the colours on either side of it, where the threshold, one level for the
+            # whole picture, moves it with the light across the heap (bench scenes seen
+            # level: 0.14-0.19 deg mean against 0.06-0.10); that reading is kept where it
+            # finds both flanks. It needs the margins clear of the heap, so a heap whose
+            # toes the threshold found in them is not read so (most side views: the try
+            # would cost a quarter of a second). One slope against a wall by the threshold
+            # but two flanks on the edge: there was no wall (the threshold lost the other
             # flank where the heap is of the wall's colour); a real wall stands out from the
             # bands too, and that reading then finds no second flank.
-            wall = "left" if m.mode == "right" else "right"
-            if one_edge and o["flanks"] == "auto" and m.mode != "both" and _read_on_one_edge(
-                    m, before, scene_args, lambda r: r.mode == "both"):
-                m.warnings.append("one level edge across the picture: read as a heap standing "
-                                  "on the table, with two flanks (the gray threshold had found "
-                                  f"one slope against a wall on the {wall}, where the picture "
-                                  "shows none)")
+            threshold_mode = m.mode
+            slope = threshold_mode != "both"
+            if one_edge and o["flanks"] in ("auto", "both") and (
+                    slope or _toes_clear_of_margins(reading, work.shape[1])):
+                if _read_on_one_edge(m, before, scene_args, lambda r: r.mode == "both") and slope:
+                    wall = "left" if threshold_mode == "right" else "right"
+                    m.warnings.append(
+                        "one level edge across the picture: read as a heap standing on the "
+                        "table, with two flanks (the gray threshold had found one slope against "
+                        f"a wall on the {wall}, where the picture shows none)")
         except (MeasureError, BaseError, FlankError) as exc:
             if scene_error is None:
                 if one_edge and _read_on_one_edge(m, before, scene_args, lambda r: True):
@@ -336,6 +345,14 @@ def _measure_into(m: Measurement, img: np.ndarray, decode_factor: float, o: dict
             raise MeasureError(f"{scene_error} (read as a heap standing on the table); by "
                                f"the gray threshold alone: {exc}") from None
     return _after_reading(m, img, edges, px, x_off, y_off, decode_factor)
+
+
+def _toes_clear_of_margins(r: _Reading, width: int) -> bool:
+    """Both toes of reading ``r``'s heap lie between the picture's margin strips (where a
+    reading as a heap on a table reads the bands beside it)."""
+    flanks = [fl for fl in (r.split.left, r.split.right) if fl is not None]
+    xs = [float(r.base.to_image(fl.toe_u, fl.bed_v)[0]) for fl in flanks]
+    return len(xs) == 2 and all(STRIP[0][1] * width < x < STRIP[1][0] * width for x in xs)
 
 
 def _read_on_one_edge(m: Measurement, before: Measurement, scene_args, accept) -> bool:
