@@ -21,7 +21,8 @@ Usage::
     python benchmarks/scene_accuracy.py --kind bench --box alternate --flanks named
     python benchmarks/scene_accuracy.py --kind side             # side views 5000-5399,6000-6399
 
-``--noise`` and ``--jpeg-quality`` (0: no JPEG) override what each scene drew; ``--ideal``
+``--noise`` and ``--jpeg-quality`` (0: no JPEG) override what each scene drew; ``--gray``
+measures each picture's gray version (BT.601 luma, as a monochrome camera gives); ``--ideal``
 draws each scene's heap, grains and camera as drawn but black seeds on a white table before a
 light wall, with no shadow, lighting gradient, blur, noise or JPEG: what is left of the errors
 is the outline's own (its grains, the footprint's curve at the toes), the floor any reading
@@ -78,7 +79,7 @@ def _one(job) -> dict:
     from reposekit.imaging import measure
     from reposekit.synth_scenes import random_scene, scene_photo
 
-    kind, seed, override, limits, box, flanks = job
+    kind, seed, override, limits, box, flanks, gray = job
     if kind == "side":
         sc = side_view(seed, override)
     else:
@@ -87,7 +88,12 @@ def _one(job) -> dict:
         sc = scene_photo(**{**random_scene(seed, kind), **override, "box": box})
     if flanks == "named":
         flanks = "auto" if box is None else ("left" if box == "right" else "right")
-    m = measure(sc.image[:, :, ::-1], limits=limits, flanks=flanks)
+    img = sc.image[:, :, ::-1]
+    if gray:
+        import cv2
+
+        img = cv2.cvtColor(np.ascontiguousarray(img), cv2.COLOR_BGR2GRAY)
+    m = measure(img, limits=limits, flanks=flanks)
     t = sc.truth
     if not m.ok:
         return {"seed": seed, "ok": False, "reason": m.error}
@@ -157,6 +163,8 @@ def main(argv=None) -> int:
                    help="a box's wall at the heap's top on that side (alternate: by seed)")
     p.add_argument("--flanks", choices=["auto", "named"], default="auto",
                    help="named: ask for the flank away from the box by name")
+    p.add_argument("--gray", action="store_true",
+                   help="measure each picture's gray version (a monochrome camera's)")
     p.add_argument("--jobs", type=int, default=2)
     args = p.parse_args(argv)
     if args.kind == "side" and (args.ideal or args.box):
@@ -182,13 +190,13 @@ def main(argv=None) -> int:
         for kind in kinds:
             spec = args.seeds or test_sets[kind]
             for part in spec.split(","):
-                jobs = [(kind, s, override, limits, args.box, args.flanks)
+                jobs = [(kind, s, override, limits, args.box, args.flanks, args.gray)
                         for s in _seeds(part)]
                 rows = pool.map(_one, jobs, chunksize=2) if pool else [_one(j) for j in jobs]
                 sets.append({"kind": kind, "seeds": part.strip(), **summarize(rows)})
     print(json.dumps({
         "sets": sets, "override": override, "gates_lifted": bool(args.lift_gates),
-        "box": args.box, "flanks": args.flanks,
+        "box": args.box, "flanks": args.flanks, "gray": args.gray,
         "seconds": round(time.perf_counter() - t0, 1), "jobs": args.jobs,
         "versions": {"reposekit": reposekit.__version__, "numpy": np.__version__,
                      "opencv": cv2.__version__}}, indent=1))

@@ -214,3 +214,21 @@ def test_an_unseen_shadow_scene_gets_no_angle_two_degrees_off_with_ok_true(
     lifted = measure(sc.image[:, :, ::-1], limits={"max_scene_se_deg": 0.7})
     assert lifted.ok and 0.5 < lifted.flanks["left"].fit_se_deg <= 0.7
     assert abs(lifted.left_deg - t["left_deg"]) > 2.0
+
+
+def test_a_gray_picture_of_a_scene_is_read_as_a_heap_on_the_table():
+    # The same scenes as a monochrome camera sees them: without hue, a cast shadow cannot be
+    # told from the heap by darkening every channel alike, but the bands still model what
+    # surrounds the heap. Read by the gray threshold alone, 11 of shadow scenes 0-59 were
+    # measured, the others refused for reasons such as "the heap is only 1 px high" (the
+    # threshold split the dark floor from the rest), and seed 29 came out 3.4 deg off with
+    # ok: true; read as heaps on the table, 59 are, 0.18 deg mean, 0.63 at worst.
+    import cv2
+
+    for seed in range(12):
+        sc = scene_photo(**random_scene(seed, "shadow"))
+        m = measure(cv2.cvtColor(np.ascontiguousarray(sc.image[:, :, ::-1]), cv2.COLOR_BGR2GRAY))
+        assert m.ok and m.base["method"] == "toes on level edges", (seed, m.error)
+        for side in ("left", "right"):
+            if getattr(m, f"{side}_deg") is not None:
+                assert abs(getattr(m, f"{side}_deg") - sc.truth[f"{side}_deg"]) < 0.6, seed

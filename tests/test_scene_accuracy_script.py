@@ -133,3 +133,21 @@ def test_side_views_are_those_of_synth(script, capsys):
 def test_bench_scene_options_are_refused_for_side_views(script):
     with pytest.raises(SystemExit):
         script.main(["--kind", "side", "--ideal", "--seeds", "5000"])
+
+
+def test_gray_versions_are_measured_when_asked(script, capsys):
+    import cv2
+
+    from reposekit.imaging import measure
+    from reposekit.synth_scenes import random_scene, scene_photo
+
+    assert script.main(["--kind", "shadow", "--seeds", "3-4", "--gray", "--jobs", "1"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    (s,) = out["sets"]
+    errs = []
+    for seed in (3, 4):
+        sc = scene_photo(**random_scene(seed, "shadow"))
+        m = measure(cv2.cvtColor(np.ascontiguousarray(sc.image[:, :, ::-1]), cv2.COLOR_BGR2GRAY))
+        errs += [abs(getattr(m, f"{k}_deg") - sc.truth[f"{k}_deg"]) for k in ("left", "right")
+                 if getattr(m, f"{k}_deg") is not None]
+    assert out["gray"] and s["flank_error_worst_deg"] == pytest.approx(max(errs))

@@ -294,7 +294,10 @@ def _measure_into(m: Measurement, img: np.ndarray, decode_factor: float, o: dict
     # one boundary, not a band).
     bands = [e for i, e in enumerate(edges)
              if i == 0 or e.y_left - edges[i - 1].y_left > 0.01 * work.shape[0]]
-    is_scene = len(bands) >= 2 and o["base"] == "auto" and img.ndim == 3
+    # (A gray picture too: without hue, and without telling a cast shadow from the heap by
+    # its equal darkening of every channel, the bands still model what surrounds the heap,
+    # where a threshold splits the picture at its strongest contrast.)
+    is_scene = len(bands) >= 2 and o["base"] == "auto"
     scene_args = (color, edges, roll_ref, o, limits, px, x_off, y_off)
     if is_scene:
         # Bands across the picture (wall, table top, its front, a cloth below): find the
@@ -305,7 +308,7 @@ def _measure_into(m: Measurement, img: np.ndarray, decode_factor: float, o: dict
         # One level edge only (the table top seen edge-on, the camera level with it, or a
         # table top of the wall's colour): read first by the threshold, as a side view on a
         # table edge; what stands on that edge may still be read as on a table.
-        one_edge = len(bands) == 1 and o["base"] == "auto" and img.ndim == 3
+        one_edge = len(bands) == 1 and o["base"] == "auto"
         try:
             reading = _read_binary(m, work, o, limits, px, roll_ref, scene_error, edges,
                                    is_scene)
