@@ -424,3 +424,21 @@ def test_marks_drawn_over_the_slope_refuse_the_photo_and_say_what_they_are():
     clean = measure(_drawn_cone(False))
     assert clean.ok, clean.error
     assert clean.left_deg == pytest.approx(30, abs=0.5)
+
+
+def test_bright_grains_of_a_reddish_heap_are_not_taken_for_drawn_dots():
+    # Bench scene 140 (bright lentils on a white table) through a gamma curve of 1.6: its
+    # brightest grains turn saturated red (red 238 over green 118), and 61 of them were
+    # counted as red dots drawn on the slope: refused, "marks are drawn over the slope (2
+    # red dots)". A drawn dot stands out in red from what surrounds it (200 against 0 on the
+    # bead photos); such a grain does not (70-80 against 35-60).
+    from reposekit.imaging.annotations import find_marks
+    from reposekit.synth_scenes import random_scene, scene_photo
+
+    sc = scene_photo(**random_scene(140, "bench"))
+    bgr = (255 * (sc.image / 255.0) ** 1.6).astype(np.uint8)
+    assert find_marks(bgr).dots == []
+    m = measure(bgr[:, :, ::-1])
+    assert m.ok, m.error
+    for side in ("left", "right"):
+        assert abs(getattr(m, f"{side}_deg") - sc.truth[f"{side}_deg"]) < 0.7

@@ -37,12 +37,35 @@ class Marks:
         return len(self.dots) + len(self.labels)
 
 
-def red_mask(bgr: np.ndarray) -> np.ndarray:
-    """Pixels drawn in saturated red (uint8 arithmetic: a 12 MP photo in a few ms)."""
+def _redness(bgr: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The red channel and how far it stands above the other two (uint8, saturating at 0)."""
     bgr = np.ascontiguousarray(bgr, dtype=np.uint8)
     b, g, r = cv2.split(bgr)
-    over = cv2.subtract(r, cv2.max(g, b))  # saturates at 0
+    return r, cv2.subtract(r, cv2.max(g, b))
+
+
+def red_mask(bgr: np.ndarray) -> np.ndarray:
+    """Pixels drawn in saturated red (uint8 arithmetic: a 12 MP photo in a few ms)."""
+    r, over = _redness(bgr)
     return (r >= RED_MIN) & (over >= RED_OVER)
+
+
+def _stands_out_red(over: np.ndarray, comp: np.ndarray, box) -> bool:
+    """Whether the red blob ``comp`` (a mask of ``over``'s shape) is redder than what
+    surrounds it, a ring as wide again as the blob, by ``RED_OVER``: a dot drawn on the
+    slope is (200 against 0 on the bead photos), a bright grain of a reddish heap is not
+    (70-80 against 35-60: lentils, after a gamma curve)."""
+    x, y, w, h = box
+    pad = max(w, h)
+    y0, y1 = max(0, y - 2 * pad), min(over.shape[0], y + h + 2 * pad)
+    x0, x1 = max(0, x - 2 * pad), min(over.shape[1], x + w + 2 * pad)
+    blob = comp[y0:y1, x0:x1].astype(np.uint8)
+    near = cv2.dilate(blob, np.ones((2 * pad + 1, 2 * pad + 1), np.uint8)) > 0
+    ring = near & ~cv2.dilate(blob, np.ones((3, 3), np.uint8)).astype(bool)
+    patch = over[y0:y1, x0:x1]
+    if not ring.any():
+        return True
+    return float(np.median(patch[blob > 0])) - float(np.median(patch[ring])) >= RED_OVER
 
 
 def _min_area(shape) -> int:
@@ -72,12 +95,14 @@ def find_marks(bgr: np.ndarray, red: np.ndarray | None = None) -> Marks:
             labels.append((int(x), int(y), int(w), int(h)))
             in_label[y:y + h, x:x + w] = True
     dots = []
+    _, over = _redness(img)
     for i in range(1, n):
         x, y, w, h, area = stats[i]
         if area < min_area or in_label[int(cent[i][1]), int(cent[i][0])]:
             continue
         small = max(w, h) <= 0.02 * max(red.shape)
-        if small and max(w, h) <= 3 * min(w, h) and area >= 0.5 * w * h:  # compact: a dot
+        if small and max(w, h) <= 3 * min(w, h) and area >= 0.5 * w * h and \
+                _stands_out_red(over, lab == i, (x, y, w, h)):  # compact and drawn: a dot
             dots.append((float(cent[i][0]), float(cent[i][1])))
     return Marks(dots, labels, red)
 
