@@ -66,6 +66,16 @@ def test_flank_errors_worst_within_acceptance(results):
     assert np.nanmax(err) <= 1.0, f"worst {np.nanmax(err):.3f} deg"
 
 
+def test_standard_errors_stay_honest_on_pictures_half_as_wide(measure_scenes, se_honesty):
+    # The same scenes 400 px wide: the heaps 50 px high. A floor constant in degrees (0.12,
+    # right for heaps 100 px high) left the errors 1.4 standard errors rms, 86 % within two;
+    # the floor rises as the height falls.
+    results = [(t, m) for t, m in measure_scenes("shadow", SEEDS, width=400)]
+    rms, within_2, n = se_honesty(results)
+    assert n >= 90
+    assert 0.75 <= rms <= 1.2 and within_2 >= 0.88
+
+
 def test_standard_errors_are_honest(results, se_honesty):
     # The shadow scenes 0-59: error over standard error rms near 1 and about 95 % within two
     # standard errors (the line fit's own standard error alone: rms 1.69, 82 %).

@@ -39,7 +39,7 @@ class FlankResult:
     side: str
     deg: float
     #: Standard error of ``deg``: the line fit's (``fit_se_deg``) and the outline's floor
-    #: (``pipeline.OUTLINE_FLOOR_DEG``) in quadrature.
+    #: (:func:`pipeline.outline_floor_deg` of the heap's height) in quadrature.
     se_deg: float
     rms_px: float
     r2: float
@@ -90,7 +90,8 @@ class Measurement:
         Mean of the flanks measured.
     left_se_deg, right_se_deg, mean_se_deg : float or None
         Standard errors: each flank's line fit's and the floor of its outline
-        (``pipeline.OUTLINE_FLOOR_DEG``, 0.12 deg) in quadrature; the mean's from both.
+        (:func:`pipeline.outline_floor_deg`: 0.15 deg on a heap 100 working pixels high,
+        0.06 on one 400 high) in quadrature; the mean's from both.
     mode : str or None
         ``"both"``, ``"left"`` or ``"right"`` (the flanks measured).
     height_px, width_px : float or None

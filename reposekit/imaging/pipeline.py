@@ -48,15 +48,18 @@ __all__ = ["measure", "measure_image", "validate_options", "DEFAULTS", "FIT_RANG
 #: the footprint's curve.
 FIT_RANGE = {"base line": (0.2, 0.8), "straight flank": (0.06, 0.9)}
 
-#: The part of a flank's angle error that no fit's residuals show (deg), added in
-#: quadrature to the line fit's standard error. Over thousands of generated flanks with
-#: known angles the fit's own standard error was honest for short, rough outlines and
-#: too small by up to 2 times for long, smooth ones: the error does not shrink below
-#: about this with more points (the grains' arrangement and the outline's placement
-#: tilt a line by what looks like a line, not scatter). The floor that makes the errors
-#: over standard errors normal was 0.095 deg in ideal contrast, 0.115 on `synth` side
-#: views, 0.12 on shadow scenes and 0.13 on bench scenes (docs/measurement.md).
-OUTLINE_FLOOR_DEG = 0.12
+#: The part of a flank's angle error that no fit's residuals show (deg), for a heap 100
+#: working pixels high, and how it falls with the height: ``OUTLINE_FLOOR_DEG * (100 /
+#: height) ** OUTLINE_FLOOR_POWER`` is added in quadrature to the line fit's standard error.
+#: Over 1300 generated flanks with known angles (bench and shadow scenes 400, 800 and 1600
+#: px wide, `synth` side views) the fit's own standard error was honest for short, rough
+#: outlines and too small by up to 2 times for long, smooth ones: the error does not
+#: shrink below a floor with more points (the grains' arrangement and the outline's
+#: placement tilt a line by what looks like a line, not scatter), and that floor falls
+#: with the heap's height in pixels, less than in proportion. Both numbers are the
+#: maximum-likelihood fit over all those flanks (docs/measurement.md).
+OUTLINE_FLOOR_DEG = 0.15
+OUTLINE_FLOOR_POWER = 0.7
 
 DEFAULTS = {
     "threshold": "otsu", "polarity": "auto", "fit_range": "auto", "window": "fixed",
@@ -1008,6 +1011,12 @@ def _untraced_flanks(flanks: dict, split, r: _Reading, limits, height, px,
     return reasons
 
 
+def outline_floor_deg(height: float) -> float:
+    """The floor of a flank's standard error (deg) on a heap ``height`` working pixels high
+    (see :data:`OUTLINE_FLOOR_DEG`)."""
+    return OUTLINE_FLOOR_DEG * (100.0 / max(height, 1.0)) ** OUTLINE_FLOOR_POWER
+
+
 def _fit_flank(fl: Flank, fit_range, o, limits, height, px, to_img, grain_px=None):
     """The line of one flank: ``(result or None, reason refused or None, warnings,
     the flank's points left out of the fit as stretches off its line, or None)``."""
@@ -1060,7 +1069,7 @@ def _fit_flank(fl: Flank, fit_range, o, limits, height, px, to_img, grain_px=Non
     toe_x, toe_y = to_img(fl.toe_u, fl.bed_v)
     res = FlankResult(
         side=fl.side, deg=abs(fit.angle_deg),
-        se_deg=float(np.hypot(fit.se_deg, OUTLINE_FLOOR_DEG)), fit_se_deg=fit.se_deg,
+        se_deg=float(np.hypot(fit.se_deg, outline_floor_deg(height))), fit_se_deg=fit.se_deg,
         rms_px=fit.rms_px * px,
         r2=fit.r2, n_points=fit.n, n_eff=fit.n_eff, fit_range=(lo, hi),
         line_px=((float(xi[0]), float(yi[0])), (float(xi[1]), float(yi[1]))),
