@@ -324,8 +324,8 @@ def _measure_into(m: Measurement, img: np.ndarray, decode_factor: float, o: dict
             # whole picture, moves it with the light across the heap (bench scenes seen
             # level: 0.14-0.19 deg mean against 0.06-0.10); that reading is kept where it
             # finds both flanks. It needs the margins clear of the heap, so a heap whose
-            # toes the threshold found in them is not read so (most side views: the try
-            # would cost a quarter of a second). One slope against a wall by the threshold
+            # toes the threshold found in them is not read so (side views of wide heaps: the
+            # try would fail, at a quarter of a second). One slope against a wall by the threshold
             # but two flanks on the edge: there was no wall (the threshold lost the other
             # flank where the heap is of the wall's colour); a real wall stands out from the
             # bands too, and that reading then finds no second flank.
