@@ -242,3 +242,30 @@ def test_a_gray_picture_of_a_scene_is_read_as_a_heap_on_the_table():
         for side in ("left", "right"):
             if getattr(m, f"{side}_deg") is not None:
                 assert abs(getattr(m, f"{side}_deg") - sc.truth[f"{side}_deg"]) < 0.6, seed
+
+
+def _vignetted(bgr: np.ndarray, falloff: float) -> np.ndarray:
+    """``bgr`` darkened towards its corners as by a lens: by ``falloff`` there, half of it at
+    the middle of each side."""
+    h, w = bgr.shape[:2]
+    yy, xx = np.mgrid[0:h, 0:w].astype(np.float32)
+    r2 = 0.5 * ((xx - w / 2) / (w / 2)) ** 2 + 0.5 * ((yy - h / 2) / (h / 2)) ** 2
+    return np.clip(bgr * (1 - falloff * r2)[..., None], 0, 255).astype(np.uint8)
+
+
+def test_a_lens_darkening_the_corners_does_not_make_the_whole_middle_a_heap():
+    # Vignetting of 30 % at the corners: the bands read in the margins are darker than the
+    # same bands at the middle, and the model, carrying the margins' levels across, found
+    # the whole middle different from it: none of shadow scenes 0-59 was measured ("the heap
+    # touches the top image border"). The wall's fall-off across the picture now scales the
+    # model: 52 of the 60 are, within 0.7 deg.
+    measured = 0
+    for seed in range(12):
+        sc = scene_photo(**random_scene(seed, "shadow"))
+        m = measure(_vignetted(sc.image, 0.3)[:, :, ::-1])
+        if m.ok:
+            measured += 1
+            for side in ("left", "right"):
+                if getattr(m, f"{side}_deg") is not None:
+                    assert abs(getattr(m, f"{side}_deg") - sc.truth[f"{side}_deg"]) < 0.7
+    assert measured >= 9

@@ -301,6 +301,39 @@ def _roughness(gray: np.ndarray, sigma: float) -> np.ndarray:
     return cv2.medianBlur(a, k).astype(np.float32) / 8.0
 
 
+def _lens_falloff(sm: np.ndarray, model: np.ndarray, edges: list[LevelEdge], left, right,
+                  min_gain: float = 0.06) -> np.ndarray | None:
+    """Each column's brightness over the band model's, where a lens darkens the picture's
+    sides (vignetting); None where that is under ``min_gain`` everywhere.
+
+    The model carries the margins' levels across the picture by a straight line, so with the
+    sides darker every middle column would differ from it and be taken for the heap. The
+    wall's rows (2-15 % of the height, above the top level edge) show the fall-off: each
+    column's median ratio of the smoothed image to the model there, fitted by a quadratic
+    in the column clear of columns off it by over three times their scatter (a heap's apex
+    reaching up there), relative to the margins' own. Unvignetted scenes stay under 5 %
+    (at most 4.7 % over 120), a 30 % fall-off to the corners reaches 10-18 %.
+    """
+    h, w = sm.shape[:2]
+    lo = int(0.02 * h)
+    hi = int(0.15 * h) if not edges else min(int(0.15 * h), int(min(edges[0].y_left,
+                                                                    edges[0].y_right)) - 3)
+    if hi - lo < 3:
+        return None
+    ratio = np.median(sm[lo:hi].mean(axis=2) / np.maximum(model[lo:hi].mean(axis=2), 1.0),
+                      axis=0)
+    x = np.arange(w, dtype=float) / w - 0.5
+    keep = np.ones(w, bool)
+    for _ in range(3):
+        c = np.polyfit(x[keep], ratio[keep], 2)
+        r = ratio - np.polyval(c, x)
+        s = 1.4826 * np.median(np.abs(r[keep])) + 1e-3
+        keep = np.abs(r) < 3 * s
+    gain = np.polyval(c, x)
+    gain = gain / np.median(np.r_[gain[left[0]:left[1]], gain[right[0]:right[1]]])
+    return gain.astype(np.float32) if np.abs(gain - 1).max() > min_gain else None
+
+
 def segment_scene(img: np.ndarray, edges: list[LevelEdge], roll_deg: float,
                   grain_px: float | None = None) -> SceneClasses:
     """Heap and shadow masks of a bench scene (see the module notes).
@@ -335,6 +368,10 @@ def segment_scene(img: np.ndarray, edges: list[LevelEdge], roll_deg: float,
     model = _model(_strip_signal(both, a0, a1), _strip_signal(both, b0, b1), xl, xr, h, w,
                    slope)
     model, tex_model, sharp_model = model[..., :nc], model[..., nc], model[..., nc + 1:]
+    gain = _lens_falloff(sm, model, edges, (a0, a1), (b0, b1))
+    if gain is not None:
+        model = model * gain[None, :, None]
+        sharp_model = sharp_model * gain[None, :, None]
     # Noise of the prediction, from the strips themselves.
     resid = np.concatenate([(sm[:, a0:a1] - model[:, a0:a1]).reshape(-1, sm.shape[2]),
                             (sm[:, b0:b1] - model[:, b0:b1]).reshape(-1, sm.shape[2])])
