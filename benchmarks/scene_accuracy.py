@@ -21,8 +21,11 @@ Usage::
     python benchmarks/scene_accuracy.py --kind bench --box alternate --flanks named
     python benchmarks/scene_accuracy.py --kind side             # side views 5000-5399,6000-6399
 
-``--noise`` and ``--jpeg-quality`` (0: no JPEG) override what each scene drew; ``--gray``
-measures each picture's gray version (BT.601 luma, as a monochrome camera gives); ``--ideal``
+``--noise`` and ``--jpeg-quality`` (0: no JPEG) override what each scene drew; ``--perturb``
+measures each picture changed as another camera or framing would (:data:`PERTURB`: its gray
+version, BT.601 luma, as a monochrome camera gives; cropped; resized; a gamma curve; darker; a
+lens's fall-off to the corners; the camera turned by 4 deg: ``_perturbations``), against the
+same truths; ``--ideal``
 draws each scene's heap, grains and camera as drawn but black seeds on a white table before a
 light wall, with no shadow, lighting gradient, blur, noise or JPEG: what is left of the errors
 is the outline's own (its grains, the footprint's curve at the toes), the floor any reading
@@ -66,6 +69,43 @@ def _seeds(text: str) -> list[int]:
     return out
 
 
+def _rotated(img, deg: float = 4.0):
+    """``img`` turned by ``deg`` anticlockwise about its centre, its edges cropped by 8 % (no
+    corner left empty)."""
+    import cv2
+
+    h, w = img.shape[:2]
+    turn = cv2.getRotationMatrix2D((w / 2, h / 2), deg, 1.0)
+    img = cv2.warpAffine(img, turn, (w, h), flags=cv2.INTER_LINEAR,
+                         borderMode=cv2.BORDER_REFLECT)
+    return img[int(0.08 * h):h - int(0.08 * h), int(0.08 * w):w - int(0.08 * w)]
+
+
+def _vignetted(img, falloff: float = 0.3):
+    """``img`` darkened towards its corners by ``falloff`` (half of it mid-side), as by a lens."""
+    h, w = img.shape[:2]
+    yy, xx = np.mgrid[0:h, 0:w].astype(np.float32)
+    r2 = 0.5 * ((xx - w / 2) / (w / 2)) ** 2 + 0.5 * ((yy - h / 2) / (h / 2)) ** 2
+    return np.clip(img * (1 - falloff * r2)[..., None], 0, 255).astype(np.uint8)
+
+
+def _perturbations():
+    """``--perturb``: what each picture (BGR) is changed by. The camera's roll changes by the
+    turn ("rotate": -4 deg), nothing else of the truth."""
+    import cv2
+
+    return {
+        "gray": lambda im: cv2.cvtColor(im, cv2.COLOR_BGR2GRAY),
+        "crop": lambda im: im[int(0.02 * im.shape[0]):, int(0.04 * im.shape[1]):],
+        "down": lambda im: cv2.resize(im, None, fx=0.7, fy=0.7, interpolation=cv2.INTER_AREA),
+        "up": lambda im: cv2.resize(im, None, fx=1.6, fy=1.6, interpolation=cv2.INTER_CUBIC),
+        "gamma": lambda im: (255 * (im / 255.0) ** 1.6).astype(np.uint8),
+        "dark": lambda im: (im * 0.6).astype(np.uint8),
+        "vignette": _vignetted,
+        "rotate": _rotated,
+    }
+
+
 def side_view(seed: int, override: dict):
     """The ``--kind side`` picture of ``seed``: a :func:`reposekit.synth.synth_heap` side
     view, a single slope against a wall for one seed in four, 0.5-0.9 megapixels."""
@@ -79,7 +119,7 @@ def _one(job) -> dict:
     from reposekit.imaging import measure
     from reposekit.synth_scenes import random_scene, scene_photo
 
-    kind, seed, override, limits, box, flanks, gray = job
+    kind, seed, override, limits, box, flanks, perturb = job
     if kind == "side":
         sc = side_view(seed, override)
     else:
@@ -88,16 +128,16 @@ def _one(job) -> dict:
         sc = scene_photo(**{**random_scene(seed, kind), **override, "box": box})
     if flanks == "named":
         flanks = "auto" if box is None else ("left" if box == "right" else "right")
-    img = sc.image[:, :, ::-1]
-    if gray:
-        import cv2
-
-        img = cv2.cvtColor(np.ascontiguousarray(img), cv2.COLOR_BGR2GRAY)
+    img = sc.image
+    if perturb:
+        img = _perturbations()[perturb](img)
+    img = np.ascontiguousarray(img[:, :, ::-1] if img.ndim == 3 else img)
     m = measure(img, limits=limits, flanks=flanks)
     t = sc.truth
     if not m.ok:
         return {"seed": seed, "ok": False, "reason": m.error}
-    out = {"seed": seed, "ok": True, "roll_err": m.roll_deg - t["roll_deg"], "spurious": [],
+    roll = t["roll_deg"] - (4.0 if perturb == "rotate" else 0.0)
+    out = {"seed": seed, "ok": True, "roll_err": m.roll_deg - roll, "spurious": [],
            "lone": bool(m.refused_flanks)}
     for side in ("left", "right"):
         got = getattr(m, f"{side}_deg")
@@ -163,8 +203,8 @@ def main(argv=None) -> int:
                    help="a box's wall at the heap's top on that side (alternate: by seed)")
     p.add_argument("--flanks", choices=["auto", "named"], default="auto",
                    help="named: ask for the flank away from the box by name")
-    p.add_argument("--gray", action="store_true",
-                   help="measure each picture's gray version (a monochrome camera's)")
+    p.add_argument("--perturb", choices=list(_perturbations()), default=None,
+                   help="measure each picture changed so (gray: a monochrome camera's)")
     p.add_argument("--jobs", type=int, default=2)
     args = p.parse_args(argv)
     if args.kind == "side" and (args.ideal or args.box):
@@ -190,13 +230,13 @@ def main(argv=None) -> int:
         for kind in kinds:
             spec = args.seeds or test_sets[kind]
             for part in spec.split(","):
-                jobs = [(kind, s, override, limits, args.box, args.flanks, args.gray)
+                jobs = [(kind, s, override, limits, args.box, args.flanks, args.perturb)
                         for s in _seeds(part)]
                 rows = pool.map(_one, jobs, chunksize=2) if pool else [_one(j) for j in jobs]
                 sets.append({"kind": kind, "seeds": part.strip(), **summarize(rows)})
     print(json.dumps({
         "sets": sets, "override": override, "gates_lifted": bool(args.lift_gates),
-        "box": args.box, "flanks": args.flanks, "gray": args.gray,
+        "box": args.box, "flanks": args.flanks, "perturb": args.perturb,
         "seconds": round(time.perf_counter() - t0, 1), "jobs": args.jobs,
         "versions": {"reposekit": reposekit.__version__, "numpy": np.__version__,
                      "opencv": cv2.__version__}}, indent=1))

@@ -229,40 +229,32 @@ def test_an_unseen_shadow_scene_gets_no_angle_two_degrees_off_with_ok_true(
 def test_a_gray_picture_of_a_scene_is_read_as_a_heap_on_the_table():
     # The same scenes as a monochrome camera sees them: without hue, a cast shadow cannot be
     # told from the heap by darkening every channel alike, but the bands still model what
-    # surrounds the heap. Read by the gray threshold alone, 11 of shadow scenes 0-59 were
+    # surrounds the heap. Read by the gray threshold alone, 10 of shadow scenes 0-59 were
     # measured, the others refused for reasons such as "the heap is only 1 px high" (the
-    # threshold split the dark floor from the rest), and seed 29 came out 3.4 deg off with
-    # ok: true; read as heaps on the table, 59 are, 0.18 deg mean, 0.63 at worst.
+    # threshold split the dark floor from the rest), 0.43 deg mean, 1.51 at worst; read as
+    # heaps on the table, 57 are, 0.20 deg mean.
     import cv2
 
     for seed in range(12):
         sc = scene_photo(**random_scene(seed, "shadow"))
-        m = measure(cv2.cvtColor(np.ascontiguousarray(sc.image[:, :, ::-1]), cv2.COLOR_BGR2GRAY))
+        m = measure(cv2.cvtColor(sc.image, cv2.COLOR_BGR2GRAY))
         assert m.ok and m.base["method"] == "toes on level edges", (seed, m.error)
         for side in ("left", "right"):
             if getattr(m, f"{side}_deg") is not None:
                 assert abs(getattr(m, f"{side}_deg") - sc.truth[f"{side}_deg"]) < 0.6, seed
 
 
-def _vignetted(bgr: np.ndarray, falloff: float) -> np.ndarray:
-    """``bgr`` darkened towards its corners as by a lens: by ``falloff`` there, half of it at
-    the middle of each side."""
-    h, w = bgr.shape[:2]
-    yy, xx = np.mgrid[0:h, 0:w].astype(np.float32)
-    r2 = 0.5 * ((xx - w / 2) / (w / 2)) ** 2 + 0.5 * ((yy - h / 2) / (h / 2)) ** 2
-    return np.clip(bgr * (1 - falloff * r2)[..., None], 0, 255).astype(np.uint8)
-
-
-def test_a_lens_darkening_the_corners_does_not_make_the_whole_middle_a_heap():
+def test_a_lens_darkening_the_corners_does_not_make_the_whole_middle_a_heap(load_benchmark):
     # Vignetting of 30 % at the corners: the bands read in the margins are darker than the
     # same bands at the middle, and the model, carrying the margins' levels across, found
     # the whole middle different from it: none of shadow scenes 0-59 was measured ("the heap
     # touches the top image border"). The wall's fall-off across the picture now scales the
     # model: 52 of the 60 are, within 0.7 deg.
+    vignetted = load_benchmark("scene_accuracy")._vignetted   # 30 % at the corners
     measured = 0
     for seed in range(12):
         sc = scene_photo(**random_scene(seed, "shadow"))
-        m = measure(_vignetted(sc.image, 0.3)[:, :, ::-1])
+        m = measure(vignetted(sc.image)[:, :, ::-1])
         if m.ok:
             measured += 1
             for side in ("left", "right"):

@@ -135,19 +135,30 @@ def test_bench_scene_options_are_refused_for_side_views(script):
         script.main(["--kind", "side", "--ideal", "--seeds", "5000"])
 
 
-def test_gray_versions_are_measured_when_asked(script, capsys):
+def test_perturbed_versions_are_measured_when_asked(script, capsys):
     import cv2
 
     from reposekit.imaging import measure
     from reposekit.synth_scenes import random_scene, scene_photo
 
-    assert script.main(["--kind", "shadow", "--seeds", "3-4", "--gray", "--jobs", "1"]) == 0
+    assert script.main(["--kind", "shadow", "--seeds", "3-4", "--perturb", "gray",
+                        "--jobs", "1"]) == 0
     out = json.loads(capsys.readouterr().out)
     (s,) = out["sets"]
     errs = []
     for seed in (3, 4):
         sc = scene_photo(**random_scene(seed, "shadow"))
-        m = measure(cv2.cvtColor(np.ascontiguousarray(sc.image[:, :, ::-1]), cv2.COLOR_BGR2GRAY))
+        m = measure(cv2.cvtColor(sc.image, cv2.COLOR_BGR2GRAY))
         errs += [abs(getattr(m, f"{k}_deg") - sc.truth[f"{k}_deg"]) for k in ("left", "right")
                  if getattr(m, f"{k}_deg") is not None]
-    assert out["gray"] and s["flank_error_worst_deg"] == pytest.approx(max(errs))
+    assert out["perturb"] == "gray" and s["flank_error_worst_deg"] == pytest.approx(max(errs))
+
+
+def test_a_turned_camera_changes_the_true_roll_only(script, capsys):
+    # The picture turned 4 deg anticlockwise: level lines then rise to the right, a roll of
+    # -4 deg more than the scene's; the flank angles against the table stay.
+    assert script.main(["--kind", "bench", "--seeds", "101", "--perturb", "rotate",
+                        "--jobs", "1"]) == 0
+    (s,) = json.loads(capsys.readouterr().out)["sets"]
+    assert s["measured"] == 1
+    assert s["roll_error_worst_deg"] < 0.2 and s["flank_error_worst_deg"] < 0.5
