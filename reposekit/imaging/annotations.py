@@ -50,16 +50,16 @@ def red_mask(bgr: np.ndarray) -> np.ndarray:
     return (r >= RED_MIN) & (over >= RED_OVER)
 
 
-def _stands_out_red(over: np.ndarray, comp: np.ndarray, box) -> bool:
-    """Whether the red blob ``comp`` (a mask of ``over``'s shape) is redder than what
-    surrounds it, a ring as wide again as the blob, by ``RED_OVER``: a dot drawn on the
-    slope is (200 against 0 on the bead photos), a bright grain of a reddish heap is not
-    (70-80 against 35-60: lentils, after a gamma curve)."""
+def _stands_out_red(over: np.ndarray, labels: np.ndarray, i: int, box) -> bool:
+    """Whether red blob ``i`` of ``labels`` (bounding ``box``) is redder than what surrounds
+    it, a ring as wide again as the blob, by ``RED_OVER``: a dot drawn on the slope is (200
+    against 0 on the bead photos), a bright grain of a reddish heap is not (70-80 against
+    35-60: lentils, after a gamma curve)."""
     x, y, w, h = box
     pad = max(w, h)
     y0, y1 = max(0, y - 2 * pad), min(over.shape[0], y + h + 2 * pad)
     x0, x1 = max(0, x - 2 * pad), min(over.shape[1], x + w + 2 * pad)
-    blob = comp[y0:y1, x0:x1].astype(np.uint8)
+    blob = (labels[y0:y1, x0:x1] == i).astype(np.uint8)   # (the blob's patch only)
     near = cv2.dilate(blob, np.ones((2 * pad + 1, 2 * pad + 1), np.uint8)) > 0
     ring = near & ~cv2.dilate(blob, np.ones((3, 3), np.uint8)).astype(bool)
     patch = over[y0:y1, x0:x1]
@@ -102,7 +102,7 @@ def find_marks(bgr: np.ndarray, red: np.ndarray | None = None) -> Marks:
             continue
         small = max(w, h) <= 0.02 * max(red.shape)
         if small and max(w, h) <= 3 * min(w, h) and area >= 0.5 * w * h and \
-                _stands_out_red(over, lab == i, (x, y, w, h)):  # compact and drawn: a dot
+                _stands_out_red(over, lab, i, (x, y, w, h)):  # compact and drawn: a dot
             dots.append((float(cent[i][0]), float(cent[i][1])))
     return Marks(dots, labels, red)
 

@@ -325,15 +325,16 @@ def _measure_into(m: Measurement, img: np.ndarray, decode_factor: float, o: dict
             # level: 0.14-0.19 deg mean against 0.06-0.10); that reading is kept where it
             # finds both flanks. It needs the margins clear of the heap, so a heap whose
             # toes the threshold found in them is not read so (side views of wide heaps: the
-            # try would fail, at a quarter of a second). One slope against a wall by the threshold
-            # but two flanks on the edge: there was no wall (the threshold lost the other
+            # try would fail, at a quarter of a second). One slope against a wall by the
+            # threshold but two flanks on the edge: there was no wall (the threshold lost the other
             # flank where the heap is of the wall's colour); a real wall stands out from the
             # bands too, and that reading then finds no second flank.
             threshold_mode = m.mode
             slope = threshold_mode != "both"
             if one_edge and o["flanks"] in ("auto", "both") and (
                     slope or _toes_clear_of_margins(reading, work.shape[1])):
-                if _read_on_one_edge(m, before, scene_args, lambda r: r.mode == "both") and slope:
+                on_edge = _read_on_one_edge(m, before, scene_args, lambda r: r.mode == "both")
+                if on_edge and slope:
                     wall = "left" if threshold_mode == "right" else "right"
                     m.warnings.append(
                         "one level edge across the picture: read as a heap standing on the "
