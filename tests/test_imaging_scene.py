@@ -20,9 +20,10 @@ import pytest
 from reposekit.imaging import measure, measure_image
 from reposekit.imaging.overlay import draw_overlay
 from reposekit.imaging.perspective import cone_angle_from_silhouette
+from reposekit.imaging.pipeline import outline_floor_deg
 from reposekit.imaging.scene import level_edges
 from reposekit.synth import read_truth
-from reposekit.synth_scenes import random_scene, scene_photo
+from reposekit.synth_scenes import TABLES, random_scene, scene_photo
 
 SEEDS = range(100, 160)
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -70,6 +71,36 @@ def test_standard_errors_are_honest(results, se_honesty):
     rms, within_2, n = se_honesty(results)
     assert n >= 100
     assert 0.75 <= rms <= 1.2 and within_2 >= 0.88
+
+
+def _wood_coloured_scenes(first: int, n: int) -> list[int]:
+    """The first ``n`` bench seeds from ``first`` that draw a wooden table and seeds of a
+    wood's colour (lentil, wheat, pepper, soy): chosen by what they draw, not how they read."""
+    seeds, s = [], first
+    while len(seeds) < n:
+        p = random_scene(s, "bench")
+        if TABLES[p["table"]][1] and p["seeds"] in ("lentil", "wheat", "pepper", "soy"):
+            seeds.append(s)
+        s += 1
+    return seeds
+
+
+def test_standard_errors_stay_honest_where_the_outline_barely_stands_out(measure_scenes):
+    # Where a flank's outline steps up from the table by under 13 times the noise, the line
+    # fit's standard error with the outline's floor erred 1.36 standard errors rms (85 %
+    # within two) on these scenes: noise moves such an outline by stretches, which tilt the
+    # line without scattering about it. The faint outline's term brings them to about 1.
+    results = measure_scenes("bench", _wood_coloured_scenes(20000, 80))
+    faint = [(m.flanks[s], m.height_px, f.deg - t[f"{s}_deg"]) for t, m in results if m.ok
+             for s, f in m.flanks.items() if f.edge_step is not None and f.edge_step < 13]
+    assert len(faint) >= 30
+    err = np.array([e for _, _, e in faint])
+    se = np.array([f.se_deg for f, _, _ in faint])
+    old = np.array([np.hypot(f.fit_se_deg, outline_floor_deg(h)) for f, h, _ in faint])
+    z, z_old = err / se, err / old
+    assert np.sqrt(np.mean(z_old**2)) > 1.25      # (what the term is for)
+    assert 0.8 <= np.sqrt(np.mean(z**2)) <= 1.2 and np.mean(np.abs(z) <= 2) >= 0.85
+    assert all(f.se_deg > np.hypot(f.fit_se_deg, outline_floor_deg(h)) for f, h, _ in faint)
 
 
 def test_refusals_say_the_heap_could_not_be_told_from_the_table(results):

@@ -38,8 +38,9 @@ class FlankResult:
 
     side: str
     deg: float
-    #: Standard error of ``deg``: the line fit's (``fit_se_deg``) and the outline's floor
-    #: (:func:`pipeline.outline_floor_deg` of the heap's height) in quadrature.
+    #: Standard error of ``deg``: the line fit's (``fit_se_deg``), the outline's floor
+    #: (:func:`pipeline.outline_floor_deg` of the heap's height) and, on a bench scene, the
+    #: faint outline's (:func:`pipeline.contrast_floor_deg` of ``edge_step``) in quadrature.
     se_deg: float
     rms_px: float
     r2: float
@@ -62,6 +63,9 @@ class FlankResult:
     #: Standard error of the line fit alone (its residuals' scatter, corrected for their
     #: correlation along the outline): what the quality gates on a flank's scatter read.
     fit_se_deg: float | None = None
+    #: How far the outline steps up from the table and wall, in their noise (the median over
+    #: the fitted window; bench scenes only): a few units only, the heap barely stands out.
+    edge_step: float | None = None
 
     def to_dict(self) -> dict:
         d = dict(self.__dict__)

@@ -61,6 +61,20 @@ FIT_RANGE = {"base line": (0.2, 0.8), "straight flank": (0.06, 0.9)}
 OUTLINE_FLOOR_DEG = 0.15
 OUTLINE_FLOOR_POWER = 0.7
 
+#: The part of a flank's angle error that a faint outline adds (deg), on a bench scene's
+#: flank whose outline steps up from the table and wall by 10 times their noise (the median
+#: of its fitted window's steps, ``FlankResult.edge_step``), and how it grows as the step
+#: falls: ``CONTRAST_FLOOR_DEG * (10 / step) ** CONTRAST_FLOOR_POWER``, added in quadrature.
+#: Where the heap barely stands out, noise moves the outline by stretches that tilt a line
+#: without scattering about it: over 4107 flanks of fresh generated bench scenes (2000-2059,
+#: 6100-6399, 7100-7399, 8100-8399, 9000-9599, 10000-10599), those of the lowest eighth of
+#: steps (under 13) erred 1.30-1.58 standard errors rms with the floor above alone (80-84 %
+#: within two), the rest 0.77-1.06; 14 of the 15 flanks more than 1 deg off were among
+#: them. Both numbers are the maximum-likelihood fit over those flanks
+#: (docs/measurement.md).
+CONTRAST_FLOOR_DEG = 0.16
+CONTRAST_FLOOR_POWER = 1.85
+
 DEFAULTS = {
     "threshold": "otsu", "polarity": "auto", "fit_range": "auto", "window": "fixed",
     "flanks": "auto", "roi": None, "scale": None, "perspective": None, "base": "auto",
@@ -757,6 +771,7 @@ def _finish(m: Measurement, r: _Reading, o, limits, px, x_off, y_off) -> None:
                 "its outline there may be a band's edge, not the heap's")
             continue
         m.flanks[side] = res
+    _add_contrast_floor(m.flanks, split, r)
     if r.roll_source == "level edges":
         failures |= _untraced_flanks(m.flanks, split, r, limits, height, px, left_out)
     _keep_one_flank(m, split, r, failures, o, limits)
@@ -1016,6 +1031,25 @@ def outline_floor_deg(height: float) -> float:
     """The floor of a flank's standard error (deg) on a heap ``height`` working pixels high
     (see :data:`OUTLINE_FLOOR_DEG`)."""
     return OUTLINE_FLOOR_DEG * (100.0 / max(height, 1.0)) ** OUTLINE_FLOOR_POWER
+
+
+def contrast_floor_deg(step: float) -> float:
+    """The standard error (deg) a bench scene's flank gains from an outline that steps up
+    from the table and wall by ``step`` times their noise (see :data:`CONTRAST_FLOOR_DEG`)."""
+    return CONTRAST_FLOOR_DEG * (10.0 / max(step, 1.0)) ** CONTRAST_FLOOR_POWER
+
+
+def _add_contrast_floor(flanks: dict, split, r: _Reading) -> None:
+    """Note each flank's edge step over its fitted window and widen its standard error by
+    :func:`contrast_floor_deg` of it (readings that measured the step: bench scenes)."""
+    if r.step is None:
+        return
+    for side, res in flanks.items():
+        _, xi = _window_columns(getattr(split, side), res, r)
+        if xi.size == 0:
+            continue
+        res.edge_step = float(np.median(np.interp(xi, r.x, r.step)))
+        res.se_deg = float(np.hypot(res.se_deg, contrast_floor_deg(res.edge_step)))
 
 
 def _fit_flank(fl: Flank, fit_range, o, limits, height, px, to_img, grain_px=None):
