@@ -20,8 +20,10 @@ Usage::
     python benchmarks/scene_accuracy.py --kind bench --seeds 100-159 --lift-gates
     python benchmarks/scene_accuracy.py --kind bench --box alternate --flanks named
     python benchmarks/scene_accuracy.py --kind side             # side views 5000-5399,6000-6399
+    python benchmarks/scene_accuracy.py --kind bench --loose 60  # seeds strewn around each heap
 
-``--noise`` and ``--jpeg-quality`` (0: no JPEG) override what each scene drew; ``--perturb``
+``--noise`` and ``--jpeg-quality`` (0: no JPEG) override what each scene drew, ``--loose n``
+strews n seeds on the table around each heap; ``--perturb``
 measures each picture changed as another camera or framing would (:data:`PERTURB`: its gray
 version, BT.601 luma, as a monochrome camera gives; cropped; resized; a gamma curve; darker; a
 lens's fall-off to the corners; the camera turned by 4 deg: ``_perturbations``), against the
@@ -205,6 +207,8 @@ def main(argv=None) -> int:
                    help="named: ask for the flank away from the box by name")
     p.add_argument("--perturb", choices=list(_perturbations()), default=None,
                    help="measure each picture changed so (gray: a monochrome camera's)")
+    p.add_argument("--loose", type=int, default=None,
+                   help="strew this many loose seeds on the table around each heap")
     p.add_argument("--jobs", type=int, default=2)
     args = p.parse_args(argv)
     if args.kind == "side" and (args.ideal or args.box):
@@ -219,6 +223,10 @@ def main(argv=None) -> int:
         override["noise"] = args.noise
     if args.jpeg_quality is not None:
         override["jpeg_quality"] = args.jpeg_quality or None
+    if args.loose is not None:
+        if args.kind == "side":
+            p.error("--loose strews seeds on a bench scene's table: not for --kind side")
+        override["loose_seeds"] = args.loose
     if args.ideal:
         override.update(IDEAL)
     limits = LIFTED if args.lift_gates else None

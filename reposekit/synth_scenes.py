@@ -110,7 +110,7 @@ def scene_photo(*, width: int = 640, aspect: float = 4 / 3, cone_deg: float = 32
                 shadow_az_deg: float = 0.0, shadow_dark: float = 0.4,
                 shadow_soft_px: float = 2.0, grain_frac: float = 0.012, noise: float = 3.0,
                 blur: float = 0.7, jpeg_quality: int | None = 88, supersample: int = 2,
-                box: str | None = None, seed: int = 0) -> Scene:
+                box: str | None = None, loose_seeds: int = 0, seed: int = 0) -> Scene:
     """Render one bench scene with a heap of seeds (see the module notes).
 
     Parameters
@@ -146,6 +146,10 @@ def scene_photo(*, width: int = 640, aspect: float = 4 / 3, cone_deg: float = 32
         a box or pumping-plate test leaves it). The wall is seen edge-on, as deep as the
         footprint and higher than the apex; there is then no cast shadow, and the truth
         has only the other flank's angle.
+    loose_seeds : seeds strewn on the table around the heap, as lifting a cylinder leaves
+        them: on the table top and clear of the heap, most within a fifth of the
+        footprint's radius of it, a few up to a radius out (drawn from their own random
+        stream, so a scene without them is the same picture).
     seed : int
     """
     if box not in (None, "left", "right"):
@@ -302,6 +306,8 @@ def scene_photo(*, width: int = 640, aspect: float = 4 / 3, cone_deg: float = 32
                         (int(0.5 * grain * 16), int(0.33 * grain * 16)),
                         float(rng.uniform(0, 180)), 0, 360,
                         tuple(float(c) for c in np.clip(tone, 0, 255)), -1, cv2.LINE_AA, 4)
+    _strew_seeds(canvas, int(loose_seeds), np.random.default_rng([seed, 7]), heap, top,
+                 to_img, r0, se, grain, seed_bgr, side, light_gradient, W)
     img = canvas.astype(np.float32)
     if box is not None:  # a gray board, lit like the rest
         img = mix(img, (105.0 * light)[..., None] * np.array([1.0, 1.0, 1.02], np.float32),
@@ -332,6 +338,34 @@ def scene_photo(*, width: int = 640, aspect: float = 4 / 3, cone_deg: float = 32
         truth["box_px"] = [list(map(float, to_img(x, w))) for x, w in (
             (x_in, -r0 * se), (x_out, 1.2 * h_cone * ce + r0 * se))]
     return Scene(image, jpeg, truth)
+
+
+def _strew_seeds(canvas, n, rng, heap, top, to_img, r0, se, grain, seed_bgr, side,
+                 light_gradient, W) -> None:
+    """Draw ``n`` loose seeds on the table top around the footprint (radius ``r0``, seen at
+    elevation sine ``se``), each where neither the heap (coverage ``heap``) stands nor the
+    table top (``top``) ends."""
+    H = canvas.shape[0]
+    drawn = tries = 0
+    while drawn < n and tries < 50 * max(n, 1):
+        tries += 1
+        phi = rng.uniform(0, 2 * math.pi)
+        out = rng.exponential(0.07) if rng.random() < 0.8 else rng.uniform(0.1, 1.0)
+        gx, gy = (1 + out) * r0 * math.cos(phi), (1 + out) * r0 * math.sin(phi)
+        px, py = to_img(gx, gy * se)
+        i, j = int(round(py)), int(round(px))
+        if not (0 <= i < H and 0 <= j < W) or heap[i, j] > 0 or top[i, j] < 1:
+            continue
+        g = int(math.ceil(0.6 * grain))
+        if gy > 0 and heap[max(0, i - g):i + g + 1, max(0, j - g):j + g + 1].max() > 0:
+            continue  # (behind the heap, where it would hide part of the seed)
+        tone = seed_bgr * float(rng.uniform(0.85, 1.1)) * (1.0 - light_gradient * (
+            0.5 + side * gx / W))
+        cv2.ellipse(canvas, (int(round(px * 16)), int(round(py * 16))),
+                    (int(0.5 * grain * 16), int(0.33 * grain * 16)),
+                    float(rng.uniform(0, 180)), 0, 360,
+                    tuple(float(c) for c in np.clip(tone, 0, 255)), -1, cv2.LINE_AA, 4)
+        drawn += 1
 
 
 def random_scene(seed: int, kind: str = "bench", *, width: int = 800) -> dict:

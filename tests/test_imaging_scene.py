@@ -73,6 +73,18 @@ def test_standard_errors_are_honest(results, se_honesty):
     assert 0.75 <= rms <= 1.2 and within_2 >= 0.88
 
 
+def test_seeds_strewn_around_the_heap_change_nothing_that_matters(measure_scenes):
+    # Lifting a cylinder strews seeds on the table around the toes: 60 of them around each
+    # heap of the test set, most within a fifth of the footprint's radius, touching it or
+    # not. They are specks beside the heap, not its outline or the table's edges.
+    results = measure_scenes("bench", SEEDS, loose_seeds=60)
+    measured = sum(m.ok for _, m in results)
+    assert measured >= 0.95 * len(results)
+    err = _errors(results)
+    assert err.mean() <= 0.3 and err.max() <= 1.0, (err.mean(), err.max())
+    assert max(abs(m.roll_deg - t["roll_deg"]) for t, m in results if m.ok) <= 0.2
+
+
 def _wood_coloured_scenes(first: int, n: int) -> list[int]:
     """The first ``n`` bench seeds from ``first`` that draw a wooden table and seeds of a
     wood's colour (lentil, wheat, pepper, soy): chosen by what they draw, not how they read."""

@@ -133,6 +133,17 @@ def test_side_views_are_those_of_synth(script, capsys):
 def test_bench_scene_options_are_refused_for_side_views(script):
     with pytest.raises(SystemExit):
         script.main(["--kind", "side", "--ideal", "--seeds", "5000"])
+    with pytest.raises(SystemExit):
+        script.main(["--kind", "side", "--loose", "10", "--seeds", "5000"])
+
+
+def test_strewn_seeds_are_those_of_the_scenes(script, capsys, measure_scenes):
+    assert script.main(["--kind", "bench", "--seeds", "102", "--loose", "40", "--jobs", "1"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["override"] == {"loose_seeds": 40}
+    ((t, m),) = measure_scenes("bench", [102], loose_seeds=40)
+    errs = [abs(getattr(m, f"{s}_deg") - t[f"{s}_deg"]) for s in ("left", "right")]
+    assert out["sets"][0]["flank_error_worst_deg"] == pytest.approx(max(errs))
 
 
 def test_perturbed_versions_are_measured_when_asked(script, capsys):

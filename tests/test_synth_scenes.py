@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import cv2
 import numpy as np
 import pytest
 
@@ -124,3 +125,26 @@ def test_parameter_sets_cover_what_the_issues_ask():
         t = np.dot(TABLES[p["table"]][0], [0.114, 0.587, 0.299])
         s = np.dot(SEEDS[p["seeds"]][0], [0.114, 0.587, 0.299]) * p["seed_gain"]
         assert abs(s / t - 1) <= 0.15 + 1e-9
+
+
+def test_loose_seeds_lie_on_the_table_beside_the_heap_and_change_nothing_else():
+    p = {**random_scene(104, "bench"), "jpeg_quality": None, "noise": 0.0, "blur": 0.0}
+    bare = scene_photo(**p)
+    assert np.array_equal(bare.image, scene_photo(**p, loose_seeds=0).image)
+    strewn = scene_photo(**p, loose_seeds=40)
+    assert strewn.truth == bare.truth
+    ys, xs = np.nonzero(np.abs(strewn.image.astype(int) - bare.image.astype(int)).max(axis=2) > 8)
+    assert xs.size > 40 * 3                           # (seeds of a few pixels each)
+    t = bare.truth
+
+    def row_of(line):
+        (x0, y0), (x1, y1) = line
+        return y0 + (xs - x0) * (y1 - y0) / (x1 - x0)
+
+    # On the table top (between its back and front edges), and none inside the heap's
+    # outline above the line through its toes.
+    assert np.all((ys >= row_of(t["table_back_px"]) - 4) & (ys <= row_of(t["table_front_px"]) + 4))
+    heap = np.array([t["toes_px"][0], t["apex_px"], t["toes_px"][1]], np.float32)
+    depth = [cv2.pointPolygonTest(heap, (float(x), float(y)), True)
+             for x, y in zip(xs, ys, strict=True)]
+    assert max(depth) <= 3
