@@ -21,9 +21,12 @@ Usage::
     python benchmarks/scene_accuracy.py --kind bench --box alternate --flanks named
     python benchmarks/scene_accuracy.py --kind side             # side views 5000-5399,6000-6399
     python benchmarks/scene_accuracy.py --kind bench --loose 60  # seeds strewn around each heap
+    python benchmarks/scene_accuracy.py --kind bench --yaw 4     # the camera turned by 4 deg
 
 ``--noise`` and ``--jpeg-quality`` (0: no JPEG) override what each scene drew, ``--loose n``
-strews n seeds on the table around each heap; ``--perturb``
+strews n seeds on the table around each heap, ``--yaw deg`` turns the camera about the
+vertical (:func:`reposekit.synth_scenes.turn_camera`: the table's edges converge; the truths
+are mapped with the picture); ``--perturb``
 measures each picture changed as another camera or framing would (:data:`PERTURB`: its gray
 version, BT.601 luma, as a monochrome camera gives; cropped; resized; a gamma curve; darker; a
 lens's fall-off to the corners; the camera turned by 4 deg: ``_perturbations``), against the
@@ -119,15 +122,17 @@ def side_view(seed: int, override: dict):
 
 def _one(job) -> dict:
     from reposekit.imaging import measure
-    from reposekit.synth_scenes import random_scene, scene_photo
+    from reposekit.synth_scenes import random_scene, scene_photo, turn_camera
 
-    kind, seed, override, limits, box, flanks, perturb = job
+    kind, seed, override, limits, box, flanks, perturb, yaw = job
     if kind == "side":
         sc = side_view(seed, override)
     else:
         if box == "alternate":
             box = "right" if seed % 2 == 0 else "left"
         sc = scene_photo(**{**random_scene(seed, kind), **override, "box": box})
+        if yaw:
+            sc = turn_camera(sc, yaw)
     if flanks == "named":
         flanks = "auto" if box is None else ("left" if box == "right" else "right")
     img = sc.image
@@ -209,6 +214,9 @@ def main(argv=None) -> int:
                    help="measure each picture changed so (gray: a monochrome camera's)")
     p.add_argument("--loose", type=int, default=None,
                    help="strew this many loose seeds on the table around each heap")
+    p.add_argument("--yaw", type=float, default=0.0,
+                   help="the camera turned this many deg about the vertical (the table's "
+                        "edges converge; synth_scenes.turn_camera)")
     p.add_argument("--jobs", type=int, default=2)
     args = p.parse_args(argv)
     if args.kind == "side" and (args.ideal or args.box):
@@ -223,6 +231,8 @@ def main(argv=None) -> int:
         override["noise"] = args.noise
     if args.jpeg_quality is not None:
         override["jpeg_quality"] = args.jpeg_quality or None
+    if args.kind == "side" and args.yaw:
+        p.error("--yaw turns the camera of a bench scene: not for --kind side")
     if args.loose is not None:
         if args.kind == "side":
             p.error("--loose strews seeds on a bench scene's table: not for --kind side")
@@ -238,13 +248,13 @@ def main(argv=None) -> int:
         for kind in kinds:
             spec = args.seeds or test_sets[kind]
             for part in spec.split(","):
-                jobs = [(kind, s, override, limits, args.box, args.flanks, args.perturb)
-                        for s in _seeds(part)]
+                jobs = [(kind, s, override, limits, args.box, args.flanks, args.perturb,
+                         args.yaw) for s in _seeds(part)]
                 rows = pool.map(_one, jobs, chunksize=2) if pool else [_one(j) for j in jobs]
                 sets.append({"kind": kind, "seeds": part.strip(), **summarize(rows)})
     print(json.dumps({
         "sets": sets, "override": override, "gates_lifted": bool(args.lift_gates),
-        "box": args.box, "flanks": args.flanks, "perturb": args.perturb,
+        "box": args.box, "flanks": args.flanks, "perturb": args.perturb, "yaw_deg": args.yaw,
         "seconds": round(time.perf_counter() - t0, 1), "jobs": args.jobs,
         "versions": {"reposekit": reposekit.__version__, "numpy": np.__version__,
                      "opencv": cv2.__version__}}, indent=1))

@@ -31,7 +31,8 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
-__all__ = ["Scene", "scene_photo", "random_scene", "ellipse_tangents", "TABLES", "SEEDS"]
+__all__ = ["Scene", "scene_photo", "random_scene", "turn_camera", "ellipse_tangents", "TABLES",
+           "SEEDS"]
 
 #: Table finishes: BGR colour of the top and whether it has wood grain.
 TABLES = {
@@ -366,6 +367,58 @@ def _strew_seeds(canvas, n, rng, heap, top, to_img, r0, se, grain, seed_bgr, sid
                     float(rng.uniform(0, 180)), 0, 360,
                     tuple(float(c) for c in np.clip(tone, 0, 255)), -1, cv2.LINE_AA, 4)
         drawn += 1
+
+
+def turn_camera(scene: Scene, yaw_deg: float, focal: float = 0.9) -> Scene:
+    """``scene`` seen by a camera turned ``yaw_deg`` about the vertical (either way).
+
+    The picture is mapped by the homography of a pinhole camera of focal length ``focal``
+    times the width rotated about its centre, re-centred (the heap stays where it was) and
+    cut to the same size (its corners filled by reflection). The scene itself is drawn
+    orthographically, so this stands in for a perspective view's one effect that matters
+    for reading the level: the table's edges, straight still, converge towards a vanishing
+    point to one side, and the level at the heap is no single edge's. The truth follows the
+    mapping: toes, apex and the table's edges are mapped, ``roll_deg`` is the level's tilt at
+    the footprint's centre (the mapped table direction there) and the flank angles are the
+    mapped tangent lines' angles to it. No JPEG is kept (``jpeg`` None): the picture was
+    decoded and resampled.
+    """
+    img = scene.image
+    h, w = img.shape[:2]
+    f = focal * w
+    k = np.array([[f, 0, w / 2], [0, f, h / 2], [0, 0, 1.0]])
+    a = math.radians(yaw_deg)
+    turn = np.array([[math.cos(a), 0, math.sin(a)], [0, 1, 0], [-math.sin(a), 0, math.cos(a)]])
+    hom = k @ turn @ np.linalg.inv(k)
+    c = hom @ np.array([w / 2, h / 2, 1.0])
+    hom = np.array([[1, 0, w / 2 - c[0] / c[2]], [0, 1, h / 2 - c[1] / c[2]], [0, 0, 1]]) @ hom
+    out = cv2.warpPerspective(img, hom, (w, h), flags=cv2.INTER_LINEAR,
+                              borderMode=cv2.BORDER_REFLECT)
+
+    def mapped(p):
+        q = hom @ np.array([p[0], p[1], 1.0])
+        return [float(q[0] / q[2]), float(q[1] / q[2])]
+
+    def tilt(p, q):  # deg, y down: positive descending to the right
+        return math.degrees(math.atan2(q[1] - p[1], q[0] - p[0]))
+
+    t = dict(scene.truth)
+    centre, roll = t["footprint_center_px"], math.radians(t["roll_deg"])
+    ahead = (centre[0] + 50 * math.cos(roll), centre[1] + 50 * math.sin(roll))
+    level = tilt(mapped(centre), mapped(ahead))
+    toes = [mapped(p) for p in t["toes_px"]]
+    apex = mapped(t["apex_px"])
+    if t.get("left_deg") is not None:
+        t["left_deg"] = level - tilt(toes[0], apex)
+    if t.get("right_deg") is not None:
+        t["right_deg"] = tilt(apex, toes[1]) - level
+    t.update(roll_deg=level, toes_px=toes, apex_px=apex,
+             footprint_center_px=mapped(centre), yaw_deg=float(yaw_deg), focal=float(focal),
+             table_back_px=[mapped(p) for p in t["table_back_px"]],
+             table_front_px=[mapped(p) for p in t["table_front_px"]])
+    if "box_px" in t:
+        t["box_px"] = [mapped(p) for p in t["box_px"]]
+    return Scene(out, None, t)
 
 
 def random_scene(seed: int, kind: str = "bench", *, width: int = 800) -> dict:

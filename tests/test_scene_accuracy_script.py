@@ -135,6 +135,21 @@ def test_bench_scene_options_are_refused_for_side_views(script):
         script.main(["--kind", "side", "--ideal", "--seeds", "5000"])
     with pytest.raises(SystemExit):
         script.main(["--kind", "side", "--loose", "10", "--seeds", "5000"])
+    with pytest.raises(SystemExit):
+        script.main(["--kind", "side", "--yaw", "4", "--seeds", "5000"])
+
+
+def test_a_turned_camera_is_measured_against_the_mapped_truth(script, capsys):
+    from reposekit.imaging import measure
+    from reposekit.synth_scenes import random_scene, scene_photo, turn_camera
+
+    assert script.main(["--kind", "bench", "--seeds", "103", "--yaw", "4", "--jobs", "1"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["yaw_deg"] == 4.0
+    sc = turn_camera(scene_photo(**random_scene(103, "bench")), 4.0)
+    m = measure(sc.image[:, :, ::-1])
+    errs = [abs(getattr(m, f"{s}_deg") - sc.truth[f"{s}_deg"]) for s in ("left", "right")]
+    assert out["sets"][0]["flank_error_worst_deg"] == pytest.approx(max(errs))
 
 
 def test_strewn_seeds_are_those_of_the_scenes(script, capsys, measure_scenes):

@@ -28,7 +28,7 @@ from .scene import (
     STRIP,
     edge_step,
     level_edges,
-    level_roll,
+    level_lines,
     refine_profile,
     segment_scene,
 )
@@ -305,7 +305,7 @@ def _measure_into(m: Measurement, img: np.ndarray, decode_factor: float, o: dict
     # Long straight edges spanning the picture (table edges): a level reference.
     color = (cv2.resize(img, size, interpolation=cv2.INTER_AREA) if f < 1.0 else img
              ) if img.ndim == 3 else work
-    roll_ref, edges = level_roll(level_edges(color, limits["max_roll_deg"]))
+    lines, edges = level_lines(level_edges(color, limits["max_roll_deg"]))
     scene_error = scene_reading = None
     # Bands: level edges at least 1 % of the height apart (a table edge's highlight is
     # one boundary, not a band).
@@ -315,7 +315,7 @@ def _measure_into(m: Measurement, img: np.ndarray, decode_factor: float, o: dict
     # its equal darkening of every channel, the bands still model what surrounds the heap,
     # where a threshold splits the picture at its strongest contrast.)
     is_scene = len(bands) >= 2 and o["base"] == "auto"
-    scene_args = (color, edges, roll_ref, o, limits, px, x_off, y_off)
+    scene_args = (color, edges, lines, o, limits, px, x_off, y_off)
     if is_scene:
         # Bands across the picture (wall, table top, its front, a cloth below): find the
         # heap as what stands on the table and differs from the bands.
@@ -327,7 +327,7 @@ def _measure_into(m: Measurement, img: np.ndarray, decode_factor: float, o: dict
         # table edge; what stands on that edge may still be read as on a table.
         one_edge = len(bands) == 1 and o["base"] == "auto"
         try:
-            reading = _read_binary(m, work, o, limits, px, roll_ref, scene_error, edges,
+            reading = _read_binary(m, work, o, limits, px, lines, scene_error, edges,
                                    is_scene)
             if scene_error is not None and scene_reading is not None:
                 _check_same_support(reading, scene_reading)
@@ -389,7 +389,7 @@ def _read_on_one_edge(m: Measurement, before: Measurement, scene_args, accept) -
     return False
 
 
-def _try_scene(m: Measurement, color, edges, roll_ref, o, limits, px, x_off, y_off):
+def _try_scene(m: Measurement, color, edges, lines, o, limits, px, x_off, y_off):
     """Read the picture as a heap standing on a table; fill ``m`` if that works.
 
     Returns ``(reading, error)``: the scene reading (None if the heap was not found) and
@@ -398,7 +398,7 @@ def _try_scene(m: Measurement, color, edges, roll_ref, o, limits, px, x_off, y_o
     trial = _unread(m)
     reading = None
     try:
-        reading = _read_scene(color, edges, roll_ref, o, limits, px)
+        reading = _read_scene(color, edges, lines, o, limits, px)
         trial.warnings += reading.warnings
         _finish(trial, reading, o, limits, px, x_off, y_off)
     except (MeasureError, BaseError, FlankError) as exc:
@@ -444,10 +444,11 @@ def _label_edges(m: Measurement, px: float) -> None:
             below += 1
 
 
-def _read_binary(m, work, o, limits, px, roll_ref, scene_error, edges, bands: bool
+def _read_binary(m, work, o, limits, px, lines, scene_error, edges, bands: bool
                  ) -> _Reading:
     """The heap as the region on its side of a gray threshold (the MATLAB steps);
-    ``bands``: the picture shows bands across it (two level edges or more)."""
+    ``lines``: the level lines of the edges across the picture (or None); ``bands``: the
+    picture shows bands across it (two level edges or more)."""
     warnings = []
     mask, binfo = binarize(work, o["threshold"], o["polarity"])
     m.binarization = binfo
@@ -469,8 +470,8 @@ def _read_binary(m, work, o, limits, px, roll_ref, scene_error, edges, bands: bo
                         "bottom): heights and angles are taken against the image rows")
     if abs(base.roll_deg) > limits["warn_roll_deg"]:
         warnings.append(f"the base line is tilted {base.roll_deg:+.1f} deg to the image rows")
-    if roll_ref is not None:
-        warnings += _base_against_level(base, roll_ref, bands, limits)
+    if lines is not None:
+        warnings += _base_against_level(base, lines.roll_at(base.x0, base.y0), bands, limits)
     suspect = bool(scene_error) and _on_level_edge(base, edges, work.shape)
     if suspect:
         # The picture shows bands, the heap could not be told from them, and the base line
@@ -609,9 +610,9 @@ def _check_toes_on_base(split, base, limits) -> None:
                 "be separated from the table")
 
 
-def _read_scene(color, edges, roll_ref, o, limits, px) -> _Reading:
+def _read_scene(color, edges, lines, o, limits, px) -> _Reading:
     """The heap as what differs from the level bands, its shadow cut away."""
-    classes = segment_scene(color, edges, roll_ref)
+    classes = segment_scene(color, edges, lines)
     region = select_heap(clean_mask(classes.heap))
     if region is None or region.area_fraction < 0.002:
         raise MeasureError("no heap found on the table: nothing between the picture's margins "
@@ -629,6 +630,14 @@ def _read_scene(color, edges, roll_ref, o, limits, px) -> _Reading:
                              residual_noise=classes.residual_noise,
                              band_rows=np.array([e.y_at(x) for e in edges]))
     colour_step = edge_step(x, y, classes.colour_evidence, classes.grain_px)
+    # The level where the heap stands: where the table's edges converge, the level lines'
+    # tilt at the ends of its outline (the footprint's sides, beside its toes).
+    roll_ref = lines.roll_at(0.5 * (x[0] + x[-1]), 0.5 * (y[0] + y[-1]))
+    if not lines.parallel:
+        warnings.append(
+            f"the table's edges converge (their tilts differ by {lines.spread_deg:.1f} deg "
+            "across the picture: the camera is turned about the vertical, not square to the "
+            f"table): the level is taken where the heap stands, {roll_ref:+.2f} deg")
     probe = BaseLine(0.0, 0.0, roll_ref, "level edges")
     pu, pv = probe.to_base(x, y)
     n_end = max(2, int(0.05 * x.size))

@@ -26,7 +26,8 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
-__all__ = ["LevelEdge", "level_edges", "level_roll", "SceneClasses", "segment_scene",
+__all__ = ["LevelEdge", "LevelLines", "level_edges", "level_roll", "level_lines",
+           "SceneClasses", "segment_scene",
            "refine_profile", "edge_step", "STRIP", "MIN_COLOUR_STEP"]
 
 #: Margin strips (fractions of the width) where the bands are read undisturbed.
@@ -65,6 +66,41 @@ class LevelEdge:
     def y_at(self, x):
         t = (np.asarray(x, float) - self.x_left) / (self.x_right - self.x_left)
         return self.y_left + t * (self.y_right - self.y_left)
+
+
+@dataclass(frozen=True)
+class LevelLines:
+    """The level direction across a picture: through each row ``y0`` of column ``x0`` runs
+    the line ``y = y0 + (x - x0) * (a + b * y0)``.
+
+    ``b = 0``: the table's edges are parallel (a camera square to the table, only rolled),
+    one slope ``a`` everywhere. ``b != 0``: they converge to a vanishing point, as a camera
+    turned about the vertical sees them (their slope changes in proportion to the row), and
+    the level at the heap is the slope at its toes. ``spread_deg`` is how much the edges'
+    tilts differ across the picture.
+    """
+
+    x0: float
+    a: float
+    b: float = 0.0
+    spread_deg: float = 0.0
+
+    @property
+    def parallel(self) -> bool:
+        return self.b == 0.0
+
+    def slope_at(self, x, y):
+        """Slope (dy/dx) of the level line through image point(s) ``(x, y)``."""
+        if self.b == 0.0:
+            return np.full(np.broadcast(x, y).shape, self.a) if np.ndim(x) or np.ndim(y) \
+                else self.a
+        dx = np.asarray(x, float) - self.x0
+        y0 = (np.asarray(y, float) - self.a * dx) / (1.0 + self.b * dx)
+        return self.a + self.b * y0
+
+    def roll_at(self, x, y) -> float:
+        """Tilt (deg; positive: descending to the right) of the level line through ``(x, y)``."""
+        return float(np.degrees(np.arctan(self.slope_at(float(x), float(y)))))
 
 
 def _strip_signal(img: np.ndarray, x0: int, x1: int) -> np.ndarray:
@@ -203,8 +239,9 @@ def level_edges(img: np.ndarray, max_roll_deg: float = 10.0) -> list[LevelEdge]:
     cands = [c for c in cands if not ambiguous(c)]
     if not cands:
         return []
-    # Table edges are parallel: the tilt most of the candidate pairs' contrast agrees on
-    # is the level direction; pairs off it are mismatches and come last.
+    # Table edges are parallel (or nearly: converging, seen by a turned camera, they are
+    # paired all the same): the tilt most of the candidate pairs' contrast agrees on is the
+    # level direction; pairs off it come last, taken only where they cross no other.
     rolls = np.array([c[3] for c in cands])
     wts = np.array([c[4] for c in cands])
     ref = rolls[int(np.argmax([wts[np.abs(rolls - r) <= 0.3].sum() for r in rolls]))]
@@ -226,8 +263,9 @@ def level_roll(edges: list[LevelEdge], tol_deg: float = 0.3
                ) -> tuple[float | None, list[LevelEdge]]:
     """The roll most of the contrast of the edges agrees on, and the edges that agree.
 
-    Table edges are parallel: an edge tilted otherwise is not a level edge (a pairing
-    of two different steps) and is dropped. ``(None, [])`` when there are none.
+    Table edges seen square are parallel: an edge tilted otherwise is not a level edge (a
+    pairing of two different steps) and is dropped (:func:`level_lines` keeps edges that
+    converge as a turned camera sees them). ``(None, [])`` when there are none.
     """
     if not edges:
         return None, []
@@ -238,6 +276,56 @@ def level_roll(edges: list[LevelEdge], tol_deg: float = 0.3
     agree = np.abs(rolls - rolls[k]) <= tol_deg
     ref = float(np.sum(rolls[agree] * wts[agree]) / np.sum(wts[agree]))
     return ref, [e for e, a in zip(edges, agree, strict=True) if a]
+
+
+def level_lines(edges: list[LevelEdge], tol_deg: float = 0.3,
+                max_spread_deg: tuple[float, float] = (3.0, 6.0), converge_deg: float = 0.15
+                ) -> tuple[LevelLines | None, list[LevelEdge]]:
+    """The level direction the edges agree on, and the edges that agree.
+
+    Parallel where the edges are (:func:`level_roll`: one tilt, within ``tol_deg``). A table
+    seen by a camera turned about the vertical shows edges converging to a vanishing point
+    to one side: their tilts change in proportion to their rows. Such converging lines are
+    taken where they explain more of the edges' contrast than the largest parallel set (each
+    edge within ``tol_deg`` of them), or as much while the edges' tilts differ by over
+    ``converge_deg`` (parallel edges of the generated scenes differ by 0.01 deg typically,
+    0.09 at most: noise). Their tilts may differ by at most ``max_spread_deg``: the first
+    for two edges (any two fit such lines), the second for three or more (whose fit is
+    itself a check). A camera turned by 4 / 8 deg sees a bench scene's edges differ by
+    about 0.2-1 / 1-3 deg. ``(None, [])`` when there are no edges.
+    """
+    roll, agree = level_roll(edges, tol_deg)
+    if roll is None:
+        return None, []
+    x0 = edges[0].x_left
+    parallel = LevelLines(x0, float(np.tan(np.radians(roll))))
+    rows = np.array([e.y_left for e in edges])
+    tilts = np.array([e.roll_deg for e in edges])
+    slopes = np.tan(np.radians(tilts))
+    wts = np.array([e.contrast for e in edges])
+    best, best_support = None, -1.0
+    for i in range(len(edges)):
+        for j in range(i + 1, len(edges)):
+            if abs(rows[j] - rows[i]) < 1.0:
+                continue
+            b = (slopes[j] - slopes[i]) / (rows[j] - rows[i])
+            inl = np.abs(np.degrees(np.arctan(slopes[i] + b * (rows - rows[i]))) - tilts
+                         ) <= tol_deg
+            if wts[inl].sum() > best_support + 1e-9:
+                best, best_support = inl, float(wts[inl].sum())
+    parallel_support = float(sum(e.contrast for e in agree))
+    if best is None or best.sum() < 2 or best_support < parallel_support - 1e-9:
+        return parallel, agree
+    spread = float(tilts[best].max() - tilts[best].min())
+    if best_support <= parallel_support + 1e-9 and spread <= converge_deg:
+        return parallel, agree
+    # (the line of slope against row through the edges that agree, by their contrast)
+    b, a = np.polyfit(rows[best], slopes[best], 1, w=np.sqrt(wts[best]))
+    fits = np.abs(np.degrees(np.arctan(a + b * rows[best])) - tilts[best]) <= tol_deg
+    if spread > max_spread_deg[int(best.sum() > 2)] or not fits.all():
+        return parallel, agree
+    return (LevelLines(x0, float(a), float(b), spread),
+            [e for e, k in zip(edges, best, strict=True) if k])
 
 
 @dataclass
@@ -269,14 +357,24 @@ class SceneClasses:
     colour_evidence: np.ndarray | None = field(default=None, repr=False)
 
 
-def _model(sig_l, sig_r, xl, xr, h, w, slope):
-    """Background prediction: each strip's row signal carried along the level direction."""
+def _model(sig_l, sig_r, xl, xr, h, w, lines: LevelLines):
+    """Background prediction: each strip's row signal carried along the level lines."""
     xs = np.arange(w, dtype=np.float32)[None, :]
     ys = np.arange(h, dtype=np.float32)[:, None]
     zero = np.zeros((h, w), np.float32)
     out = []
+    if not lines.parallel:
+        # (each pixel's line met at the left strip, then followed to the right one)
+        dx = (xs - np.float32(lines.x0)).astype(np.float64)
+        at_left = (ys - lines.a * dx) / (1.0 + lines.b * dx)
+        slope_here = lines.a + lines.b * at_left
+        meets = {xl: at_left + (xl - lines.x0) * slope_here,
+                 xr: at_left + (xr - lines.x0) * slope_here}
     for sig, x0 in ((sig_l, xl), (sig_r, xr)):
-        rows = np.ascontiguousarray(ys - (xs - np.float32(x0)) * np.float32(slope))
+        if lines.parallel:
+            rows = np.ascontiguousarray(ys - (xs - np.float32(x0)) * np.float32(lines.a))
+        else:
+            rows = np.ascontiguousarray(meets[x0].astype(np.float32))
         parts = [cv2.remap(np.ascontiguousarray(sig[:, c:c + 4, None].transpose(0, 2, 1)
                                                 .astype(np.float32)), zero, rows,
                            cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
@@ -334,7 +432,7 @@ def _lens_falloff(sm: np.ndarray, model: np.ndarray, edges: list[LevelEdge], lef
     return gain.astype(np.float32) if np.abs(gain - 1).max() > min_gain else None
 
 
-def segment_scene(img: np.ndarray, edges: list[LevelEdge], roll_deg: float,
+def segment_scene(img: np.ndarray, edges: list[LevelEdge], level: float | LevelLines,
                   grain_px: float | None = None) -> SceneClasses:
     """Heap and shadow masks of a bench scene (see the module notes).
 
@@ -348,7 +446,8 @@ def segment_scene(img: np.ndarray, edges: list[LevelEdge], roll_deg: float,
     ----------
     img : ndarray, BGR (or gray) working image.
     edges : level edges of the scene (:func:`level_edges`), top to bottom.
-    roll_deg : the level direction.
+    level : the level direction: a roll (deg), or the level lines of :func:`level_lines`
+        (converging where the camera is turned about the vertical).
     grain_px : smoothing scale (default 0.4 % of the diagonal, about a seed).
     """
     h, w = img.shape[:2]
@@ -359,14 +458,15 @@ def segment_scene(img: np.ndarray, edges: list[LevelEdge], roll_deg: float,
     tex = _roughness(gray, g)
     (a0, a1), (b0, b1) = ((int(a * w), max(int(a * w) + 1, int(b * w))) for a, b in STRIP)
     xl, xr = (a0 + a1) / 2, (b0 + b1) / 2
-    slope = float(np.tan(np.radians(roll_deg)))
+    lines = level if isinstance(level, LevelLines) else LevelLines(
+        xl, float(np.tan(np.radians(level))))
     # (the lightly smoothed image too, for placing the contour: a model as sharp as
     # the image it is compared with, so band edges cancel)
     sharp = cv2.GaussianBlur(f32, (0, 0), 1.0).reshape(h, w, -1)
     nc = sm.shape[2]
     both = np.concatenate([sm, tex[..., None], sharp], axis=2)
     model = _model(_strip_signal(both, a0, a1), _strip_signal(both, b0, b1), xl, xr, h, w,
-                   slope)
+                   lines)
     model, tex_model, sharp_model = model[..., :nc], model[..., nc], model[..., nc + 1:]
     gain = _lens_falloff(sm, model, edges, (a0, a1), (b0, b1))
     if gain is not None:
