@@ -22,9 +22,11 @@ Usage::
     python benchmarks/scene_accuracy.py --kind side             # side views 5000-5399,6000-6399
     python benchmarks/scene_accuracy.py --kind bench --loose 60  # seeds strewn around each heap
     python benchmarks/scene_accuracy.py --kind bench --yaw 4     # the camera turned by 4 deg
+    python benchmarks/scene_accuracy.py --kind bench --tube alternate  # the cylinder beside
 
 ``--noise`` and ``--jpeg-quality`` (0: no JPEG) override what each scene drew, ``--loose n``
-strews n seeds on the table around each heap, ``--yaw deg`` turns the camera about the
+strews n seeds on the table around each heap, ``--tube`` stands the lifted cylinder beside it
+(on the side named, or alternately), ``--yaw deg`` turns the camera about the
 vertical (:func:`reposekit.synth_scenes.turn_camera`: the table's edges converge; the truths
 are mapped with the picture); ``--perturb``
 measures each picture changed as another camera or framing would (:data:`PERTURB`: its gray
@@ -130,7 +132,10 @@ def _one(job) -> dict:
     else:
         if box == "alternate":
             box = "right" if seed % 2 == 0 else "left"
-        sc = scene_photo(**{**random_scene(seed, kind), **override, "box": box})
+        tube = override.get("tube")
+        if tube == "alternate":
+            tube = "left" if seed % 2 == 0 else "right"
+        sc = scene_photo(**{**random_scene(seed, kind), **override, "box": box, "tube": tube})
         if yaw:
             sc = turn_camera(sc, yaw)
     if flanks == "named":
@@ -214,6 +219,8 @@ def main(argv=None) -> int:
                    help="measure each picture changed so (gray: a monochrome camera's)")
     p.add_argument("--loose", type=int, default=None,
                    help="strew this many loose seeds on the table around each heap")
+    p.add_argument("--tube", choices=["left", "right", "alternate"], default=None,
+                   help="the lifted cylinder standing on the table beside each heap")
     p.add_argument("--yaw", type=float, default=0.0,
                    help="the camera turned this many deg about the vertical (the table's "
                         "edges converge; synth_scenes.turn_camera)")
@@ -231,8 +238,10 @@ def main(argv=None) -> int:
         override["noise"] = args.noise
     if args.jpeg_quality is not None:
         override["jpeg_quality"] = args.jpeg_quality or None
-    if args.kind == "side" and args.yaw:
-        p.error("--yaw turns the camera of a bench scene: not for --kind side")
+    if args.kind == "side" and (args.yaw or args.tube):
+        p.error("--yaw and --tube change a bench scene: not for --kind side")
+    if args.tube:
+        override["tube"] = args.tube
     if args.loose is not None:
         if args.kind == "side":
             p.error("--loose strews seeds on a bench scene's table: not for --kind side")

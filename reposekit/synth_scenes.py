@@ -111,7 +111,8 @@ def scene_photo(*, width: int = 640, aspect: float = 4 / 3, cone_deg: float = 32
                 shadow_az_deg: float = 0.0, shadow_dark: float = 0.4,
                 shadow_soft_px: float = 2.0, grain_frac: float = 0.012, noise: float = 3.0,
                 blur: float = 0.7, jpeg_quality: int | None = 88, supersample: int = 2,
-                box: str | None = None, loose_seeds: int = 0, seed: int = 0) -> Scene:
+                box: str | None = None, loose_seeds: int = 0, tube: str | None = None,
+                tube_gap: float = 0.02, seed: int = 0) -> Scene:
     """Render one bench scene with a heap of seeds (see the module notes).
 
     Parameters
@@ -151,8 +152,15 @@ def scene_photo(*, width: int = 640, aspect: float = 4 / 3, cone_deg: float = 32
         them: on the table top and clear of the heap, most within a fifth of the
         footprint's radius of it, a few up to a radius out (drawn from their own random
         stream, so a scene without them is the same picture).
+    tube, tube_gap : ``"left"`` or ``"right"``: the lifted cylinder stands upright on the
+        table on that side of the heap, ``tube_gap`` of the width clear of its footprint
+        (a tube 6 % of the width across, as high as a quarter of the picture, at the
+        heap's depth); not drawn where it would reach the margins (``truth["tube_px"]``
+        None).
     seed : int
     """
+    if tube not in (None, "left", "right"):
+        raise ValueError(f"tube must be None, 'left' or 'right', not {tube!r}")
     if box not in (None, "left", "right"):
         raise ValueError(f"box must be None, 'left' or 'right', not {box!r}")
     shadow = shadow and box is None
@@ -309,6 +317,10 @@ def scene_photo(*, width: int = 640, aspect: float = 4 / 3, cone_deg: float = 32
                         tuple(float(c) for c in np.clip(tone, 0, 255)), -1, cv2.LINE_AA, 4)
     _strew_seeds(canvas, int(loose_seeds), np.random.default_rng([seed, 7]), heap, top,
                  to_img, r0, se, grain, seed_bgr, side, light_gradient, W)
+    tube_px = None
+    if tube is not None:
+        tube_px = _stand_tube(canvas, tube, tube_gap, to_img, r0, se, h_cone, W, H,
+                              side, light_gradient)
     img = canvas.astype(np.float32)
     if box is not None:  # a gray board, lit like the rest
         img = mix(img, (105.0 * light)[..., None] * np.array([1.0, 1.0, 1.02], np.float32),
@@ -332,6 +344,7 @@ def scene_photo(*, width: int = 640, aspect: float = 4 / 3, cone_deg: float = 32
         "table_back_px": [list(map(float, to_img(u, w_back))) for u in (-W, W)],
         "table_front_px": [list(map(float, to_img(u, w_front))) for u in (-W, W)],
         "shadow": shadow_info, "table": table, "seeds": seeds, "below": below,
+        "tube_px": tube_px,
         "width": W, "height": H, "grain_px": grain, "seed": seed, "box": box,
     }
     if box is not None:
@@ -339,6 +352,34 @@ def scene_photo(*, width: int = 640, aspect: float = 4 / 3, cone_deg: float = 32
         truth["box_px"] = [list(map(float, to_img(x, w))) for x, w in (
             (x_in, -r0 * se), (x_out, 1.2 * h_cone * ce + r0 * se))]
     return Scene(image, jpeg, truth)
+
+
+def _stand_tube(canvas, where, gap, to_img, r0, se, h_cone, W, H, side, light_gradient):
+    """Draw an upright tube on the table beside the footprint (radius ``r0``) on side
+    ``where``, ``gap`` of the width clear of it; its outline in image pixels, or None where
+    it would reach the margin strips (12 % of the width from either side)."""
+    d = 0.06 * W
+    sgn = -1.0 if where == "left" else 1.0
+    xc = sgn * (r0 + gap * W + d / 2)
+    height = max(0.25 * H, 1.2 * h_cone)
+    corners = [to_img(xc + u, w) for u, w in ((-d / 2, -0.5 * d * se), (d / 2, -0.5 * d * se),
+                                               (d / 2, height), (-d / 2, height))]
+    xs = [c[0] for c in corners]
+    if min(xs) < 0.13 * W or max(xs) > 0.87 * W or min(c[1] for c in corners) < 0.02 * H:
+        return None
+    mask = np.zeros(canvas.shape[:2], np.uint8)
+    cv2.fillPoly(mask, [np.round(np.array(corners) * 16).astype(np.int32)], 255,
+                 cv2.LINE_AA, 4)
+    yy, xx = np.nonzero(mask)
+    # (a matt gray tube, lit from the lamp's side: brightest off its axis towards the lamp)
+    xm = 0.5 * (corners[0][0] + corners[1][0])
+    t = np.clip((xx - xm) / (d / 2), -1, 1)
+    tone = 150.0 * (0.75 + 0.35 * np.cos(0.5 * np.pi * (t + 0.4 * side))) * (
+        1.0 - light_gradient * (0.5 + side * (xx - W / 2) / W))
+    a = mask[yy, xx, None] / 255.0
+    col = tone[:, None] * np.array([1.0, 1.02, 1.05])
+    canvas[yy, xx] = np.clip(canvas[yy, xx] * (1 - a) + col * a, 0, 255).astype(np.uint8)
+    return [[float(x), float(y)] for x, y in corners]
 
 
 def _strew_seeds(canvas, n, rng, heap, top, to_img, r0, se, grain, seed_bgr, side,

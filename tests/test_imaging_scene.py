@@ -85,6 +85,23 @@ def test_seeds_strewn_around_the_heap_change_nothing_that_matters(measure_scenes
     assert max(abs(m.roll_deg - t["roll_deg"]) for t, m in results if m.ok) <= 0.2
 
 
+def test_the_lifted_cylinder_standing_beside_the_heap_is_left_out(measure_scenes):
+    # The tube stands 2 % of the width beside the footprint: the mask's cleaning joins it to
+    # the heap, whose outline then "ends high" at its top. Before the heap's own part was
+    # read alone: 42 of these 60 measured.
+    results = []
+    for s in SEEDS:
+        sc = scene_photo(**random_scene(s, "bench"), tube="left" if s % 2 == 0 else "right")
+        results.append((sc.truth, measure(sc.image[:, :, ::-1])))
+    assert all(t["tube_px"] is not None for t, _ in results[:10])
+    ok = [(t, m) for t, m in results if m.ok]
+    assert len(ok) >= 0.9 * len(results)
+    err = _errors(ok)
+    assert err.mean() <= 0.3 and err.max() <= 1.0, (err.mean(), err.max())
+    assert sum(any("left out: the heap is read alone" in w for w in m.warnings)
+               for _, m in ok) >= 10
+
+
 def _wood_coloured_scenes(first: int, n: int) -> list[int]:
     """The first ``n`` bench seeds from ``first`` that draw a wooden table and seeds of a
     wood's colour (lentil, wheat, pepper, soy): chosen by what they draw, not how they read."""

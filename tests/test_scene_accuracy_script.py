@@ -137,6 +137,8 @@ def test_bench_scene_options_are_refused_for_side_views(script):
         script.main(["--kind", "side", "--loose", "10", "--seeds", "5000"])
     with pytest.raises(SystemExit):
         script.main(["--kind", "side", "--yaw", "4", "--seeds", "5000"])
+    with pytest.raises(SystemExit):
+        script.main(["--kind", "side", "--tube", "left", "--seeds", "5000"])
 
 
 def test_a_turned_camera_is_measured_against_the_mapped_truth(script, capsys):

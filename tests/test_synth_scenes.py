@@ -148,3 +148,19 @@ def test_loose_seeds_lie_on_the_table_beside_the_heap_and_change_nothing_else():
     depth = [cv2.pointPolygonTest(heap, (float(x), float(y)), True)
              for x, y in zip(xs, ys, strict=True)]
     assert max(depth) <= 3
+
+
+def test_the_tube_stands_beside_the_heap_clear_of_it_and_of_the_margins():
+    p = {**random_scene(116, "bench"), "jpeg_quality": None, "noise": 0.0, "blur": 0.0}
+    bare = scene_photo(**p)
+    for side in ("left", "right"):
+        sc = scene_photo(**p, tube=side)
+        assert sc.truth["left_deg"] == bare.truth["left_deg"]
+        corners = np.array(sc.truth["tube_px"])
+        ys, xs = np.nonzero(np.abs(sc.image.astype(int) - bare.image.astype(int)).max(axis=2) > 8)
+        assert xs.min() >= corners[:, 0].min() - 2 and xs.max() <= corners[:, 0].max() + 2
+        toe = sc.truth["toes_px"][0 if side == "left" else 1][0]
+        assert (xs.max() < toe) if side == "left" else (xs.min() > toe)
+        assert 0.12 * sc.image.shape[1] < xs.min() and xs.max() < 0.88 * sc.image.shape[1]
+    with pytest.raises(ValueError):
+        scene_photo(**p, tube="middle")

@@ -395,16 +395,39 @@ def _try_scene(m: Measurement, color, edges, lines, o, limits, px, x_off, y_off)
     Returns ``(reading, error)``: the scene reading (None if the heap was not found) and
     the reason it failed (None when ``m`` was filled).
     """
-    trial = _unread(m)
-    reading = None
-    try:
-        reading = _read_scene(color, edges, lines, o, limits, px)
-        trial.warnings += reading.warnings
-        _finish(trial, reading, o, limits, px, x_off, y_off)
-    except (MeasureError, BaseError, FlankError) as exc:
-        return reading, str(exc)
-    m.__dict__.update(trial.__dict__)
-    return reading, None
+    classes = segment_scene(color, edges, lines)
+    first = None
+    # The heap with whatever the cleaning joined to it; where that cannot be read and the
+    # heap's mask had parts apart (an object standing beside the heap, its gap closed by
+    # the cleaning), the largest part alone.
+    for apart in (False, True):
+        trial = _unread(m)
+        reading = None
+        try:
+            reading = _read_scene(color, edges, lines, o, limits, px, classes, apart)
+            trial.warnings += reading.warnings
+            _finish(trial, reading, o, limits, px, x_off, y_off)
+        except (MeasureError, BaseError, FlankError) as exc:
+            if apart or first is not None or _parts(classes.heap) < 2:
+                return first or (reading, str(exc))
+            first = (reading, str(exc))
+            continue
+        m.__dict__.update(trial.__dict__)
+        return reading, None
+    return first
+
+
+def _parts(mask: np.ndarray) -> int:
+    """How many connected parts ``mask`` has."""
+    return cv2.connectedComponents(mask.astype(np.uint8), connectivity=8)[0] - 1
+
+
+def _largest_part(mask: np.ndarray) -> np.ndarray:
+    """The largest connected part of ``mask``."""
+    n, comp, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
+    if n <= 2:
+        return mask
+    return comp == 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
 
 
 def _after_reading(m: Measurement, img, edges, px, x_off, y_off, decode_factor):
@@ -610,14 +633,19 @@ def _check_toes_on_base(split, base, limits) -> None:
                 "be separated from the table")
 
 
-def _read_scene(color, edges, lines, o, limits, px) -> _Reading:
-    """The heap as what differs from the level bands, its shadow cut away."""
-    classes = segment_scene(color, edges, lines)
-    region = select_heap(clean_mask(classes.heap))
+def _read_scene(color, edges, lines, o, limits, px, classes, apart: bool = False
+                ) -> _Reading:
+    """The heap as what differs from the level bands (``classes``, of
+    :func:`segment_scene`), its shadow cut away; ``apart``: the largest part of the mask
+    alone (a thing beside the heap left out)."""
+    region = select_heap(clean_mask(_largest_part(classes.heap) if apart else classes.heap))
     if region is None or region.area_fraction < 0.002:
         raise MeasureError("no heap found on the table: nothing between the picture's margins "
                            "differs from the level bands seen at its sides")
     warnings = check_region(region, color.shape[:2], limits, px)
+    if apart:
+        warnings.append("something standing apart from the heap on the table, joined to it "
+                        "by the mask's cleaning, was left out: the heap is read alone")
     w = color.shape[1]
     if region.bbox[0] <= int(STRIP[0][1] * w) + 1 or region.bbox[2] >= int(STRIP[1][0] * w) - 2:
         raise MeasureError("the heap reaches into the picture's margins, where the bands "
