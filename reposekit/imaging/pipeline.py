@@ -917,7 +917,8 @@ def _keep_one_flank(m: Measurement, split, r: _Reading, failures: dict, o, limit
 #: What ``roll_deg`` is, by where the base line's direction came from.
 _ROLL_IS = {
     "level edges": "the camera's roll: the tilt of the table's edges, level lines spanning "
-                   "the picture",
+                   "the picture (where they converge, a camera turned about the vertical, "
+                   "their tilt where the heap stands)",
     "heap base": "the tilt of the heap's base line to the image rows (no level edge seen "
                  "across the picture: the camera's roll only if that line is level)",
     "image rows": "zero by assumption: no supporting surface was seen",
