@@ -226,8 +226,11 @@ def main(argv=None) -> int:
                         "edges converge; synth_scenes.turn_camera)")
     p.add_argument("--jobs", type=int, default=2)
     args = p.parse_args(argv)
-    if args.kind == "side" and (args.ideal or args.box):
-        p.error("--ideal and --box draw bench scenes: they do not apply to --kind side")
+    bench_only = [name for name, given in (
+        ("--ideal", args.ideal), ("--box", args.box), ("--loose", args.loose is not None),
+        ("--tube", args.tube), ("--yaw", args.yaw)) if given]
+    if args.kind == "side" and bench_only:
+        p.error(f"{', '.join(bench_only)}: options of bench scenes, not for --kind side")
 
     import cv2
 
@@ -238,13 +241,9 @@ def main(argv=None) -> int:
         override["noise"] = args.noise
     if args.jpeg_quality is not None:
         override["jpeg_quality"] = args.jpeg_quality or None
-    if args.kind == "side" and (args.yaw or args.tube):
-        p.error("--yaw and --tube change a bench scene: not for --kind side")
     if args.tube:
         override["tube"] = args.tube
     if args.loose is not None:
-        if args.kind == "side":
-            p.error("--loose strews seeds on a bench scene's table: not for --kind side")
         override["loose_seeds"] = args.loose
     if args.ideal:
         override.update(IDEAL)

@@ -419,10 +419,10 @@ def turn_camera(scene: Scene, yaw_deg: float, focal: float = 0.9) -> Scene:
     orthographically, so this stands in for a perspective view's one effect that matters
     for reading the level: the table's edges, straight still, converge towards a vanishing
     point to one side, and the level at the heap is no single edge's. The truth follows the
-    mapping: toes, apex and the table's edges are mapped, ``roll_deg`` is the level's tilt at
-    the footprint's centre (the mapped table direction there) and the flank angles are the
-    mapped tangent lines' angles to it. No JPEG is kept (``jpeg`` None): the picture was
-    decoded and resampled.
+    mapping: toes, apex, the table's edges (and a box's or tube's outline) are mapped,
+    ``roll_deg`` is the level's tilt at the footprint's centre (the mapped table direction
+    there) and the flank angles are the mapped tangent lines' angles to it. No JPEG is kept
+    (``jpeg`` None): the picture was decoded and resampled.
     """
     img = scene.image
     h, w = img.shape[:2]
@@ -457,8 +457,9 @@ def turn_camera(scene: Scene, yaw_deg: float, focal: float = 0.9) -> Scene:
              footprint_center_px=mapped(centre), yaw_deg=float(yaw_deg), focal=float(focal),
              table_back_px=[mapped(p) for p in t["table_back_px"]],
              table_front_px=[mapped(p) for p in t["table_front_px"]])
-    if "box_px" in t:
-        t["box_px"] = [mapped(p) for p in t["box_px"]]
+    for key in ("box_px", "tube_px"):
+        if t.get(key) is not None:
+            t[key] = [mapped(p) for p in t[key]]
     return Scene(out, None, t)
 
 

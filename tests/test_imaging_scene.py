@@ -85,7 +85,7 @@ def test_seeds_strewn_around_the_heap_change_nothing_that_matters(measure_scenes
     assert max(abs(m.roll_deg - t["roll_deg"]) for t, m in results if m.ok) <= 0.2
 
 
-def test_the_lifted_cylinder_standing_beside_the_heap_is_left_out(measure_scenes):
+def test_the_lifted_cylinder_standing_beside_the_heap_is_left_out():
     # The tube stands 2 % of the width beside the footprint: the mask's cleaning joins it to
     # the heap, whose outline then "ends high" at its top. Before the heap's own part was
     # read alone: 42 of these 60 measured.
