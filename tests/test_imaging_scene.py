@@ -95,11 +95,40 @@ def test_the_lifted_cylinder_standing_beside_the_heap_is_left_out():
         results.append((sc.truth, measure(sc.image[:, :, ::-1])))
     assert all(t["tube_px"] is not None for t, _ in results[:10])
     ok = [(t, m) for t, m in results if m.ok]
-    assert len(ok) >= 0.9 * len(results)
+    assert len(ok) >= 0.95 * len(results)
     err = _errors(ok)
     assert err.mean() <= 0.3 and err.max() <= 1.0, (err.mean(), err.max())
     assert sum(any("left out: the heap is read alone" in w for w in m.warnings)
                for _, m in ok) >= 10
+
+
+def test_the_cylinder_beside_the_heap_is_left_out_where_seeds_between_join_them():
+    # Seeds strewn between the tube and the heap join them in the mask itself; the outline
+    # comes down to the table between them, and is cut there. Before: 34 of 60 measured.
+    results = []
+    for s in SEEDS:
+        sc = scene_photo(**random_scene(s, "bench"), tube="left" if s % 2 == 0 else "right",
+                         loose_seeds=40)
+        results.append((sc.truth, measure(sc.image[:, :, ::-1])))
+    ok = [(t, m) for t, m in results if m.ok]
+    assert len(ok) >= 0.85 * len(results)
+    err = _errors(ok)
+    assert err.mean() <= 0.3 and err.max() <= 1.0, (err.mean(), err.max())
+    assert sum(any("comes down to the table between them" in w for w in m.warnings)
+               for _, m in ok) >= 10
+
+
+def test_an_outline_is_cut_where_it_comes_down_to_the_table_between_two_things():
+    from reposekit.imaging.pipeline import _beside_cut
+
+    u = np.arange(300.0)
+    heap = np.clip(60 - 0.6 * np.abs(u - 200), 0, None)           # toes at 100 and 300
+    tube = np.where((u >= 20) & (u < 45), 90.0, 0.0)                # taller, narrow
+    keep = _beside_cut(u, np.maximum(heap, tube) + 1.0)
+    assert keep[95:].all() and not keep[:50].any()     # (cut mid-way along the gap)
+    assert _beside_cut(u, heap + 1.0).all()                         # a heap alone
+    wall = np.where(u < 200, 0.6 * u, 0.0)                          # a slope up to a wall
+    assert _beside_cut(u, wall + 1.0).all()
 
 
 def _wood_coloured_scenes(first: int, n: int) -> list[int]:

@@ -417,6 +417,38 @@ def _try_scene(m: Measurement, color, edges, lines, o, limits, px, x_off, y_off)
     return first
 
 
+def _beside_cut(u: np.ndarray, v: np.ndarray, floor: float = 0.1, rise: float = 0.2
+                ) -> np.ndarray:
+    """Which points of an upper outline (``u`` along the level, ``v`` up from it, in column
+    order) belong to the widest thing standing on the table, where the outline comes down
+    to the table (within ``floor`` of its span above its lowest point) between two things
+    rising ``rise`` of it above that: the valleys' middles part them."""
+    low, span = float(v.min()), float(np.ptp(v))
+    keep = np.ones(v.size, bool)
+    if span <= 0:
+        return keep
+    down = v < low + floor * span
+    up = np.flatnonzero(v > low + rise * span)
+    if up.size == 0:
+        return keep
+    # Runs of points down at the table strictly between points risen above it: valleys.
+    edges = np.flatnonzero(np.diff(np.r_[0, down.astype(np.int8), 0]))
+    cuts = [0]
+    for a, b in zip(edges[::2], edges[1::2], strict=True):
+        if up[0] < a and up[-1] >= b:
+            cuts.append((a + b) // 2)
+    if len(cuts) == 1:
+        return keep
+    cuts.append(v.size)
+    # (the widest part: a heap's footprint against a tube's or a box's)
+    widths = [float(np.ptp(u[i:j])) if j > i else 0.0 for i, j in zip(cuts[:-1], cuts[1:],
+                                                                      strict=True)]
+    k = int(np.argmax(widths))
+    keep[:] = False
+    keep[cuts[k]:cuts[k + 1]] = True
+    return keep
+
+
 def _parts(mask: np.ndarray) -> int:
     """How many connected parts ``mask`` has."""
     return cv2.connectedComponents(mask.astype(np.uint8), connectivity=8)[0] - 1
@@ -658,6 +690,16 @@ def _read_scene(color, edges, lines, o, limits, px, classes, apart: bool = False
                              residual_noise=classes.residual_noise,
                              band_rows=np.array([e.y_at(x) for e in edges]))
     colour_step = edge_step(x, y, classes.colour_evidence, classes.grain_px)
+    # Something standing beside the heap on the table, its gap to the heap bridged in the
+    # mask (loose seeds, a shadow): the outline comes down to the table between them.
+    keep = _beside_cut(*BaseLine(0.0, 0.0, lines.roll_at(0.5 * (x[0] + x[-1]),
+                                                          0.5 * (y[0] + y[-1])),
+                                 "level edges").to_base(x, y))
+    if not keep.all():
+        x, y, step, colour_step = x[keep], y[keep], step[keep], colour_step[keep]
+        warnings.append("something standing on the table beside the heap, its outline apart "
+                        "from the heap's where it comes down to the table between them, was "
+                        "left out: the heap is read alone")
     # The level where the heap stands: where the table's edges converge, the level lines'
     # tilt at the ends of its outline (the footprint's sides, beside its toes).
     roll_ref = lines.roll_at(0.5 * (x[0] + x[-1]), 0.5 * (y[0] + y[-1]))
