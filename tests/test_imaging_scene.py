@@ -85,37 +85,26 @@ def test_seeds_strewn_around_the_heap_change_nothing_that_matters(measure_scenes
     assert max(abs(m.roll_deg - t["roll_deg"]) for t, m in results if m.ok) <= 0.2
 
 
-def test_the_lifted_cylinder_standing_beside_the_heap_is_left_out():
-    # The tube stands 2 % of the width beside the footprint: the mask's cleaning joins it to
-    # the heap, whose outline then "ends high" at its top. Before the heap's own part was
-    # read alone: 42 of these 60 measured.
-    results = []
-    for s in SEEDS:
-        sc = scene_photo(**random_scene(s, "bench"), tube="left" if s % 2 == 0 else "right")
-        results.append((sc.truth, measure(sc.image[:, :, ::-1])))
-    assert all(t["tube_px"] is not None for t, _ in results[:10])
-    ok = [(t, m) for t, m in results if m.ok]
-    assert len(ok) >= 0.95 * len(results)
-    err = _errors(ok)
-    assert err.mean() <= 0.3 and err.max() <= 1.0, (err.mean(), err.max())
-    assert sum(any("left out: the heap is read alone" in w for w in m.warnings)
-               for _, m in ok) >= 10
-
-
-def test_the_cylinder_beside_the_heap_is_left_out_where_seeds_between_join_them():
-    # Seeds strewn between the tube and the heap join them in the mask itself; the outline
-    # comes down to the table between them, and is cut there. Before: 34 of 60 measured.
+@pytest.mark.parametrize("extra,share,warning", [
+    ({}, 0.95, "left out: the heap is read alone"),
+    ({"loose_seeds": 40}, 0.85, "comes down to the table between them")])
+def test_the_lifted_cylinder_standing_beside_the_heap_is_left_out(extra, share, warning):
+    # The tube stands 2 % of the width beside the footprint, on alternate sides: the mask's
+    # cleaning joins it to the heap, whose outline then "ends high" at its top (42 of these 60
+    # measured before the heap's part was read alone). Seeds strewn between them join them
+    # in the mask itself; the outline comes down to the table between them and is cut there
+    # (34 of 60 measured before).
     results = []
     for s in SEEDS:
         sc = scene_photo(**random_scene(s, "bench"), tube="left" if s % 2 == 0 else "right",
-                         loose_seeds=40)
+                         **extra)
         results.append((sc.truth, measure(sc.image[:, :, ::-1])))
+    assert all(t["tube_px"] is not None for t, _ in results[:10])
     ok = [(t, m) for t, m in results if m.ok]
-    assert len(ok) >= 0.85 * len(results)
+    assert len(ok) >= share * len(results)
     err = _errors(ok)
     assert err.mean() <= 0.3 and err.max() <= 1.0, (err.mean(), err.max())
-    assert sum(any("comes down to the table between them" in w for w in m.warnings)
-               for _, m in ok) >= 10
+    assert sum(any(warning in w for w in m.warnings) for _, m in ok) >= 10
 
 
 def test_an_outline_is_cut_where_it_comes_down_to_the_table_between_two_things():
