@@ -29,9 +29,9 @@ strews n seeds on the table around each heap, ``--tube`` stands the lifted cylin
 (on the side named, or alternately), ``--yaw deg`` turns the camera about the
 vertical (:func:`reposekit.synth_scenes.turn_camera`: the table's edges converge; the truths
 are mapped with the picture); ``--perturb``
-measures each picture changed as another camera or framing would (:data:`PERTURB`: its gray
+measures each picture changed as another camera or framing would (``_perturbations``: its gray
 version, BT.601 luma, as a monochrome camera gives; cropped; resized; a gamma curve; darker; a
-lens's fall-off to the corners; the camera turned by 4 deg: ``_perturbations``), against the
+lens's fall-off to the corners; the camera turned by 4 deg about its axis), against the
 same truths; ``--ideal``
 draws each scene's heap, grains and camera as drawn but black seeds on a white table before a
 light wall, with no shadow, lighting gradient, blur, noise or JPEG: what is left of the errors

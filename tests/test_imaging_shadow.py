@@ -70,8 +70,7 @@ def test_standard_errors_stay_honest_on_pictures_half_as_wide(measure_scenes, se
     # The same scenes 400 px wide: the heaps 50 px high. A floor constant in degrees (0.12,
     # right for heaps 100 px high) left the errors 1.4 standard errors rms, 86 % within two;
     # the floor rises as the height falls.
-    results = [(t, m) for t, m in measure_scenes("shadow", SEEDS, width=400)]
-    rms, within_2, n = se_honesty(results)
+    rms, within_2, n = se_honesty(measure_scenes("shadow", SEEDS, width=400))
     assert n >= 90
     assert 0.75 <= rms <= 1.2 and within_2 >= 0.88
 

@@ -94,15 +94,17 @@ def find_marks(bgr: np.ndarray, red: np.ndarray | None = None) -> Marks:
         if box.sum() >= min_area:
             labels.append((int(x), int(y), int(w), int(h)))
             in_label[y:y + h, x:x + w] = True
-    dots = []
-    _, over = _redness(img)
+    dots, over = [], None
     for i in range(1, n):
         x, y, w, h, area = stats[i]
         if area < min_area or in_label[int(cent[i][1]), int(cent[i][0])]:
             continue
         small = max(w, h) <= 0.02 * max(red.shape)
-        if small and max(w, h) <= 3 * min(w, h) and area >= 0.5 * w * h and \
-                _stands_out_red(over, lab, i, (x, y, w, h)):  # compact and drawn: a dot
+        if not (small and max(w, h) <= 3 * min(w, h) and area >= 0.5 * w * h):
+            continue  # a dot is compact
+        if over is None:
+            _, over = _redness(img)
+        if _stands_out_red(over, lab, i, (x, y, w, h)):  # and drawn
             dots.append((float(cent[i][0]), float(cent[i][1])))
     return Marks(dots, labels, red)
 

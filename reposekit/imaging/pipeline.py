@@ -396,21 +396,26 @@ def _try_scene(m: Measurement, color, edges, lines, o, limits, px, x_off, y_off)
     the reason it failed (None when ``m`` was filled).
     """
     classes = segment_scene(color, edges, lines)
+
+    def masks():
+        # The heap with whatever the cleaning joined to it; where that cannot be read and
+        # the heap's mask had parts apart (an object standing beside the heap, its gap
+        # closed by the cleaning), the largest part alone.
+        yield classes.heap
+        alone = _largest_part(classes.heap)
+        if alone is not None:
+            yield alone
+
     first = None
-    # The heap with whatever the cleaning joined to it; where that cannot be read and the
-    # heap's mask had parts apart (an object standing beside the heap, its gap closed by
-    # the cleaning), the largest part alone.
-    for apart in (False, True):
+    for mask in masks():
         trial = _unread(m)
         reading = None
         try:
-            reading = _read_scene(color, edges, lines, o, limits, px, classes, apart)
+            reading = _read_scene(color, edges, lines, o, limits, px, classes, mask)
             trial.warnings += reading.warnings
             _finish(trial, reading, o, limits, px, x_off, y_off)
         except (MeasureError, BaseError, FlankError) as exc:
-            if apart or first is not None or _parts(classes.heap) < 2:
-                return first or (reading, str(exc))
-            first = (reading, str(exc))
+            first = first or (reading, str(exc))
             continue
         m.__dict__.update(trial.__dict__)
         return reading, None
@@ -449,17 +454,18 @@ def _beside_cut(u: np.ndarray, v: np.ndarray, floor: float = 0.1, rise: float = 
     return keep
 
 
-def _parts(mask: np.ndarray) -> int:
-    """How many connected parts ``mask`` has."""
-    return cv2.connectedComponents(mask.astype(np.uint8), connectivity=8)[0] - 1
-
-
-def _largest_part(mask: np.ndarray) -> np.ndarray:
-    """The largest connected part of ``mask``."""
+def _largest_part(mask: np.ndarray) -> np.ndarray | None:
+    """The largest connected part of ``mask``; None where it has one part or none."""
     n, comp, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
     if n <= 2:
-        return mask
+        return None
     return comp == 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+
+
+def _level_at_ends(lines, x: np.ndarray, y: np.ndarray) -> float:
+    """The level lines' tilt (deg) between the ends of an outline ``(x, y)``: where a heap's
+    outline meets the table at its sides, beside its toes."""
+    return lines.roll_at(0.5 * (x[0] + x[-1]), 0.5 * (y[0] + y[-1]))
 
 
 def _after_reading(m: Measurement, img, edges, px, x_off, y_off, decode_factor):
@@ -665,17 +671,17 @@ def _check_toes_on_base(split, base, limits) -> None:
                 "be separated from the table")
 
 
-def _read_scene(color, edges, lines, o, limits, px, classes, apart: bool = False
+def _read_scene(color, edges, lines, o, limits, px, classes, mask: np.ndarray
                 ) -> _Reading:
     """The heap as what differs from the level bands (``classes``, of
-    :func:`segment_scene`), its shadow cut away; ``apart``: the largest part of the mask
-    alone (a thing beside the heap left out)."""
-    region = select_heap(clean_mask(_largest_part(classes.heap) if apart else classes.heap))
+    :func:`segment_scene`), its shadow cut away; ``mask``: the heap's mask of ``classes``, or
+    its largest part alone (a thing beside the heap left out)."""
+    region = select_heap(clean_mask(mask))
     if region is None or region.area_fraction < 0.002:
         raise MeasureError("no heap found on the table: nothing between the picture's margins "
                            "differs from the level bands seen at its sides")
     warnings = check_region(region, color.shape[:2], limits, px)
-    if apart:
+    if mask is not classes.heap:
         warnings.append("something standing apart from the heap on the table, joined to it "
                         "by the mask's cleaning, was left out: the heap is read alone")
     w = color.shape[1]
@@ -692,17 +698,16 @@ def _read_scene(color, edges, lines, o, limits, px, classes, apart: bool = False
     colour_step = edge_step(x, y, classes.colour_evidence, classes.grain_px)
     # Something standing beside the heap on the table, its gap to the heap bridged in the
     # mask (loose seeds, a shadow): the outline comes down to the table between them.
-    keep = _beside_cut(*BaseLine(0.0, 0.0, lines.roll_at(0.5 * (x[0] + x[-1]),
-                                                          0.5 * (y[0] + y[-1])),
-                                 "level edges").to_base(x, y))
+    keep = _beside_cut(*BaseLine(0.0, 0.0, _level_at_ends(lines, x, y), "level edges"
+                                 ).to_base(x, y))
     if not keep.all():
         x, y, step, colour_step = x[keep], y[keep], step[keep], colour_step[keep]
         warnings.append("something standing on the table beside the heap, its outline apart "
                         "from the heap's where it comes down to the table between them, was "
                         "left out: the heap is read alone")
-    # The level where the heap stands: where the table's edges converge, the level lines'
-    # tilt at the ends of its outline (the footprint's sides, beside its toes).
-    roll_ref = lines.roll_at(0.5 * (x[0] + x[-1]), 0.5 * (y[0] + y[-1]))
+    # The level where the heap stands (where the table's edges converge, it changes down
+    # the picture).
+    roll_ref = _level_at_ends(lines, x, y)
     if not lines.parallel:
         warnings.append(
             f"the table's edges converge (their tilts differ by {lines.spread_deg:.1f} deg "

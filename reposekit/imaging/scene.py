@@ -91,9 +91,6 @@ class LevelLines:
 
     def slope_at(self, x, y):
         """Slope (dy/dx) of the level line through image point(s) ``(x, y)``."""
-        if self.b == 0.0:
-            return np.full(np.broadcast(x, y).shape, self.a) if np.ndim(x) or np.ndim(y) \
-                else self.a
         dx = np.asarray(x, float) - self.x0
         y0 = (np.asarray(y, float) - self.a * dx) / (1.0 + self.b * dx)
         return self.a + self.b * y0
@@ -364,17 +361,17 @@ def _model(sig_l, sig_r, xl, xr, h, w, lines: LevelLines):
     zero = np.zeros((h, w), np.float32)
     out = []
     if not lines.parallel:
-        # (each pixel's line met at the left strip, then followed to the right one)
+        # (each pixel's line met at column x0, its slope there; b = 0 is the branch below,
+        # in the float32 it was always computed in)
         dx = (xs - np.float32(lines.x0)).astype(np.float64)
-        at_left = (ys - lines.a * dx) / (1.0 + lines.b * dx)
-        slope_here = lines.a + lines.b * at_left
-        meets = {xl: at_left + (xl - lines.x0) * slope_here,
-                 xr: at_left + (xr - lines.x0) * slope_here}
+        at_x0 = (ys - lines.a * dx) / (1.0 + lines.b * dx)
+        slope_here = lines.a + lines.b * at_x0
     for sig, x0 in ((sig_l, xl), (sig_r, xr)):
         if lines.parallel:
             rows = np.ascontiguousarray(ys - (xs - np.float32(x0)) * np.float32(lines.a))
         else:
-            rows = np.ascontiguousarray(meets[x0].astype(np.float32))
+            rows = np.ascontiguousarray((at_x0 + (x0 - lines.x0) * slope_here)
+                                        .astype(np.float32))
         parts = [cv2.remap(np.ascontiguousarray(sig[:, c:c + 4, None].transpose(0, 2, 1)
                                                 .astype(np.float32)), zero, rows,
                            cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
