@@ -28,11 +28,12 @@ Usage::
 strews n seeds on the table around each heap, ``--tube`` stands the lifted cylinder beside it
 (on the side named, or alternately), ``--yaw deg`` turns the camera about the
 vertical (:func:`reposekit.synth_scenes.turn_camera`: the table's edges converge; the truths
-are mapped with the picture); ``--perturb``
-measures each picture changed as another camera or framing would (``_perturbations``: its gray
-version, BT.601 luma, as a monochrome camera gives; cropped; resized; a gamma curve; darker; a
-lens's fall-off to the corners; the camera turned by 4 deg about its axis), against the
-same truths; ``--ideal``
+are mapped with the picture); ``--perturb`` measures each picture changed as another
+camera, framing or light would (``_perturbations``: its gray version, BT.601 luma, as a
+monochrome camera gives; cropped; resized; a gamma curve; darker; a lens's fall-off to the
+corners; a lamp's pool of light, 15 % brighter at the middle (``lamp``) or 20 % off to the
+right (``lamp-side``); a window's light from the left, overexposing the wall beside it; the
+camera turned by 4 deg about its axis), against the same truths; ``--ideal``
 draws each scene's heap, grains and camera as drawn but black seeds on a white table before a
 light wall, with no shadow, lighting gradient, blur, noise or JPEG: what is left of the errors
 is the outline's own (its grains, the footprint's curve at the toes), the floor any reading
@@ -96,6 +97,24 @@ def _vignetted(img, falloff: float = 0.3):
     return np.clip(img * (1 - falloff * r2)[..., None], 0, 255).astype(np.uint8)
 
 
+def _lit(img, cx: float, cy: float, depth: float, radius: float = 0.6):
+    """``img`` under a lamp's pool of light centred at (``cx``, ``cy``) (fractions of the
+    width and height): brightness ``1 - depth`` far from it, 1 at its centre, falling off
+    as a Gaussian of ``radius`` (a fraction of each side)."""
+    h, w = img.shape[:2]
+    yy, xx = np.mgrid[0:h, 0:w].astype(np.float32)
+    r2 = ((xx - cx * w) / (radius * w)) ** 2 + ((yy - cy * h) / (radius * h)) ** 2
+    return np.clip(img * ((1 - depth) + depth * np.exp(-r2))[..., None], 0, 255
+                   ).astype(np.uint8)
+
+
+def _window_lit(img, near: float = 1.3, far: float = 0.75):
+    """``img`` lit from a window on its left: brightness ``near`` at the left edge to
+    ``far`` at the right, the wall beside the window overexposed (clipped at 255)."""
+    ramp = np.linspace(near, far, img.shape[1], dtype=np.float32)[None, :, None]
+    return np.clip(img * ramp, 0, 255).astype(np.uint8)
+
+
 def _perturbations():
     """``--perturb``: what each picture (BGR) is changed by. The camera's roll changes by the
     turn ("rotate": -4 deg), nothing else of the truth."""
@@ -109,6 +128,9 @@ def _perturbations():
         "gamma": lambda im: (255 * (im / 255.0) ** 1.6).astype(np.uint8),
         "dark": lambda im: (im * 0.6).astype(np.uint8),
         "vignette": _vignetted,
+        "lamp": lambda im: _lit(im, 0.45, 0.4, 0.15),
+        "lamp-side": lambda im: _lit(im, 0.75, 0.5, 0.2, 0.5),
+        "window": _window_lit,
         "rotate": _rotated,
     }
 

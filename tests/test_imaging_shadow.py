@@ -243,20 +243,71 @@ def test_a_gray_picture_of_a_scene_is_read_as_a_heap_on_the_table():
                 assert abs(getattr(m, f"{side}_deg") - sc.truth[f"{side}_deg"]) < 0.6, seed
 
 
-def test_a_lens_darkening_the_corners_does_not_make_the_whole_middle_a_heap(load_benchmark):
-    # Vignetting of 30 % at the corners: the bands read in the margins are darker than the
-    # same bands at the middle, and the model, carrying the margins' levels across, found
-    # the whole middle different from it: none of shadow scenes 0-59 was measured ("the heap
-    # touches the top image border"). The wall's fall-off across the picture now scales the
-    # model: 52 of the 60 are, within 0.7 deg.
-    vignetted = load_benchmark("scene_accuracy")._vignetted   # 30 % at the corners
+@pytest.mark.parametrize("light, at_least", [("vignette", 11), ("lamp", 11),
+                                             ("lamp-side", 11), ("window", 8)])
+def test_uneven_light_does_not_make_the_whole_middle_a_heap(load_benchmark, light, at_least):
+    # The bands read in the margins are lit otherwise than the same bands at the middle (a
+    # lens darkening the corners by 30 %; a lamp's pool of light, 15 % brighter at the
+    # middle or 20 % off to the right; a window's light from the left, overexposing the wall
+    # beside it), and the model, carrying the margins' levels across by a straight line,
+    # found the whole middle different from it ("the heap touches the top image border").
+    # With a lens's fall-off read from the wall's rows alone, 53, 4, 2 and 32 of shadow
+    # scenes 0-59 were measured (none vignetted without it). The light's field, fitted to
+    # the blocks of wall and table that differ from the model by a gray ratio alone, now
+    # scales the model, and overexposed pixels are no evidence: 58, 58, 59 and 44.
+    lit = load_benchmark("scene_accuracy")._perturbations()[light]
     measured = 0
     for seed in range(12):
         sc = scene_photo(**random_scene(seed, "shadow"))
-        m = measure(vignetted(sc.image)[:, :, ::-1])
+        m = measure(lit(sc.image)[:, :, ::-1])
         if m.ok:
             measured += 1
             for side in ("left", "right"):
                 if getattr(m, f"{side}_deg") is not None:
                     assert abs(getattr(m, f"{side}_deg") - sc.truth[f"{side}_deg"]) < 0.7
-    assert measured >= 9
+    assert measured >= at_least
+
+
+def test_the_lights_field_is_recovered_under_a_heap_and_not_invented():
+    # A wall and a table (two bands), lit by a pool of light off the middle, with a rough
+    # green patch standing for the heap: the field found is the light's over the straight
+    # line the band model draws between the margins (which it departs from by up to 15 %,
+    # 8.5 % rms), to 0.5 % rms (2.5 % at worst, below the patch where the wall's rows end)
+    # and to 1.5 % under the patch; the same scene evenly lit gives none.
+    from reposekit.imaging.scene import STRIP, _illumination_gain
+
+    h, w = 300, 480
+    rng = np.random.default_rng(3)
+    yy, xx = np.mgrid[0:h, 0:w].astype(np.float64)
+    bands = np.where(yy < 150, 200.0, 120.0)[..., None] * np.array([1.0, 0.95, 0.9])
+    img = bands + rng.normal(0.0, 1.0, (h, w, 3))
+    patch = (np.hypot(xx - 230, (yy - 170) * 1.5) < 70)
+    img[patch] = [60.0, 150.0, 60.0] + rng.normal(0.0, 25.0, (int(patch.sum()), 3))
+    tex_ratio = np.where(patch, 4.0, 1.0)
+    (a0, a1), (b0, b1) = ((int(a * w), int(b * w)) for a, b in STRIP)
+    xl, xr = (a0 + a1) / 2, (b0 + b1) / 2
+    light = 0.8 + 0.25 * np.exp(-(((xx - 0.35 * w) / (0.4 * w)) ** 2
+                                   + ((yy - 0.4 * h) / (0.5 * h)) ** 2))
+    # (what the band model carries: each row's light at the strips, joined by a line)
+    s = np.clip((xx - xl) / (xr - xl), 0, 1)
+    line = light[:, [int(xl)]] * (1 - s) + light[:, [int(xr)]] * s
+    assert _illumination_gain(bands.astype(np.float32), bands.astype(np.float32), tex_ratio,
+                              (a0, a1), (b0, b1)) is None
+    assert _illumination_gain(img.astype(np.float32), bands.astype(np.float32), tex_ratio,
+                              (a0, a1), (b0, b1)) is None
+    # (nor by a smooth patch of the bands' own hue, 40 % darker: no light makes that)
+    flat = np.where(patch[..., None], 0.6 * bands, bands) + rng.normal(0.0, 1.0, (h, w, 3))
+    assert _illumination_gain(flat.astype(np.float32), bands.astype(np.float32),
+                              np.ones((h, w)), (a0, a1), (b0, b1)) is None
+    gain = _illumination_gain((img * light[..., None]).astype(np.float32),
+                              (bands * line[..., None]).astype(np.float32), tex_ratio,
+                              (a0, a1), (b0, b1))
+    assert gain is not None
+    want = light / line
+    mid = np.zeros((h, w), bool)
+    mid[:h - 16, a1:b0] = True      # (the last rows, short of a block, are extrapolated)
+    err = np.abs(gain / want - 1.0)
+    assert np.abs(want[mid] - 1).max() > 0.1           # (a field worth finding)
+    assert np.sqrt(np.mean(err[mid & ~patch] ** 2)) < 0.005
+    assert err[mid & ~patch].max() < 0.025, err[mid & ~patch].max()
+    assert err[patch].max() < 0.015, err[patch].max()

@@ -9,8 +9,9 @@ at the left and right margins, each band is seen undisturbed. Two things follow:
   edge spanning the image. Table edges are level, so such an edge is a level
   reference: its tilt is the camera's roll;
 * **background model**: carrying each margin's colour along the level direction
-  into the middle of the picture (blended linearly from left to right) predicts
-  what the scene would look like without the heap. The heap is what differs from
+  into the middle of the picture (blended linearly from left to right, and scaled
+  by the light's own field where a lamp or a lens lights the middle otherwise)
+  predicts what the scene would look like without the heap. The heap is what differs from
   that prediction; a **cast shadow** differs only by being darker (the same
   colour and texture: its colour ratios to the prediction are equal in all three
   channels), so it is told apart and cut away.
@@ -45,6 +46,17 @@ MIN_COLOUR_STEP = 4.0
 #: Levels either side of an edge are read this many pixels clear of it (the nearest sample
 #: 3 px above the crossing and 2 px below it).
 _GAP = 2
+
+#: Least departure of the light from the margins' straight line (a share of the
+#: brightness) that :func:`_illumination_gain` corrects, and the most: 419 of 420 generated
+#: scenes without uneven light stay under 3.3 %, a lens's fall-off of 30 % to the corners
+#: gives up to 17 %, a lamp's pool twice as bright at its centre as far from it 26 %; photos
+#: of a deposit filling the margins (which the band model does not describe) 34-52 %, the
+#: field taking in the heap.
+GAIN_MIN, GAIN_MAX = 0.04, 0.3
+
+#: Gray level (of 255) from which a pixel, in every channel, counts as overexposed.
+SATURATED = 245.0
 
 
 @dataclass
@@ -396,37 +408,93 @@ def _roughness(gray: np.ndarray, sigma: float) -> np.ndarray:
     return cv2.medianBlur(a, k).astype(np.float32) / 8.0
 
 
-def _lens_falloff(sm: np.ndarray, model: np.ndarray, edges: list[LevelEdge], left, right,
-                  min_gain: float = 0.06) -> np.ndarray | None:
-    """Each column's brightness over the band model's, where a lens darkens the picture's
-    sides (vignetting); None where that is under ``min_gain`` everywhere.
+def _illumination_gain(sm: np.ndarray, model: np.ndarray, tex_ratio: np.ndarray, left, right,
+                       bottom: int | None = None, min_gain: float = GAIN_MIN
+                       ) -> np.ndarray | None:
+    """Brightness of the picture over the band model's (H x W), where the light is not what
+    a straight line between the margins carries; None where it departs from that line by
+    ``min_gain`` or less everywhere between the strips above row ``bottom``, or by more than
+    :data:`GAIN_MAX` somewhere (not the light: the heap itself, filling much of the blocks).
 
-    The model carries the margins' levels across the picture by a straight line, so with the
-    sides darker every middle column would differ from it and be taken for the heap. The
-    wall's rows (2-15 % of the height, above the top level edge) show the fall-off: each
-    column's median ratio of the smoothed image to the model there, fitted by a quadratic
-    in the column clear of columns off it by over three times their scatter (a heap's apex
-    reaching up there), relative to the margins' own. Unvignetted scenes stay under 5 %
-    (at most 4.7 % over 120), a 30 % fall-off to the corners reaches 10-18 %.
+    The model carries each row's levels from the margin strips ``left`` and ``right``
+    (column ranges) across the picture by a straight line. A lamp's pool of light, or a
+    lens darkening the corners, makes the middle brighter or darker than that line, every
+    middle pixel then differs from the model, and the whole middle is taken for the heap.
+    Light changes all three channels by the same ratio and leaves the texture alone: the
+    blocks of pixels (a fortieth of the width) whose ratio to the model is nearly gray,
+    that are no rougher than the model (``tex_ratio``) and not overexposed (the wall and
+    table around the heap, a cast shadow) give the ratio's mean. A smooth field is fitted
+    to those means, weighted by their precision (a mottled cloth scatters far more than a
+    wall) and robustly: blocks off it by over four times the scatter (a heap of the
+    table's colour and roughness, a shadow) do not count. The field is 1 at the strips'
+    centres, where the model is right: ``1 + u(q) P(q, t)``, ``q`` the column from -1 at
+    the left strip's centre to 1 at the right's, ``u = 1 - q^2``, ``t`` the row over the
+    height, ``P`` quadratic in each: a radial fall-off, a pool of light centred anywhere.
+    Rows from ``bottom`` on (the cloth or floor below the table's front) are not fitted.
     """
     h, w = sm.shape[:2]
-    lo = int(0.02 * h)
-    hi = int(0.15 * h) if not edges else min(int(0.15 * h), int(min(edges[0].y_left,
-                                                                    edges[0].y_right)) - 3)
-    if hi - lo < 3:
+    # (the field is smooth, and ``sm`` smoothed over a grain: read at a quarter of a
+    # block's side, in blocks of 4 x 4 such pixels)
+    f = max(4, w // 160)
+    nb = 4 * f
+    hb, wb = h // nb, w // nb
+    if hb < 3 or wb < 6:
         return None
-    ratio = np.median(sm[lo:hi].mean(axis=2) / np.maximum(model[lo:hi].mean(axis=2), 1.0),
-                      axis=0)
-    x = np.arange(w, dtype=float) / w - 0.5
-    keep = np.ones(w, bool)
-    for _ in range(3):
-        c = np.polyfit(x[keep], ratio[keep], 2)
-        r = ratio - np.polyval(c, x)
-        s = 1.4826 * np.median(np.abs(r[keep])) + 1e-3
-        keep = np.abs(r) < 3 * s
-    gain = np.polyval(c, x)
-    gain = gain / np.median(np.r_[gain[left[0]:left[1]], gain[right[0]:right[1]]])
-    return gain.astype(np.float32) if np.abs(gain - 1).max() > min_gain else None
+
+    def shrink(a):
+        return cv2.resize(np.ascontiguousarray(a[: hb * nb, : wb * nb], np.float32),
+                          (4 * wb, 4 * hb), interpolation=cv2.INTER_AREA).reshape(
+                              4 * hb, 4 * wb, -1)
+
+    sm_, model_ = shrink(sm), shrink(model)
+    ratio = (sm_ + 1.0) / (model_ + 1.0)
+    k = ratio.mean(axis=2)
+    chroma = (np.abs(ratio / k[..., None] - 1.0).max(axis=2) if sm.shape[2] == 3
+              else np.zeros(k.shape, np.float32))
+    use = (chroma < 0.04) & (shrink(tex_ratio)[..., 0] < 1.4) & (model_.mean(axis=2) > 20.0) \
+        & (sm_.min(axis=2) < SATURATED)
+    cols = (np.arange(4 * wb) + 0.5) * f
+    use &= ((cols >= left[1]) & (cols < right[0]))[None, :]
+    if bottom is not None:
+        use &= ((np.arange(4 * hb) + 0.5) * f < bottom)[:, None]
+
+    def blocks(a):
+        return a.reshape(hb, 4, wb, 4).sum(axis=(1, 3), dtype=np.float64)
+
+    cnt = blocks(use.astype(np.float32))
+    mean = blocks(np.where(use, k, 0.0)) / np.maximum(cnt, 1.0)
+    var = blocks(np.where(use, k * k, 0.0)) / np.maximum(cnt, 1.0) - mean ** 2
+    ok = cnt >= 8
+    if ok.sum() < 30:
+        return None
+    xl, xr = 0.5 * (left[0] + left[1]), 0.5 * (right[0] + right[1])
+    q = (np.arange(w) - 0.5 * (xl + xr)) / (0.5 * (xr - xl))
+    u = np.clip(1.0 - q * q, 0.0, None)
+    fx = np.stack([u, u * q, u * q * q], axis=1)              # W x 3
+    t = np.arange(h) / h - 0.5
+    gy = np.stack([np.ones(h), t, t * t], axis=1)             # H x 3
+    centre = nb // 2 + nb * np.arange(max(hb, wb))
+    a = np.einsum("ia,jb->ijab", gy[centre[:hb]], fx[centre[:wb]])[ok].reshape(-1, 9)
+    b = mean[ok] - 1.0
+    sd = np.sqrt(np.maximum(var[ok], 0.0) / cnt[ok])
+    prec = 1.0 / (sd + np.median(sd) + 1e-4)
+    wgt = np.ones(b.size)
+    for _ in range(6):
+        ww = wgt * prec
+        c, *_ = np.linalg.lstsq(a * ww[:, None], b * ww, rcond=None)
+        z = (b - a @ c) * prec
+        z = z / (4.0 * 1.4826 * np.median(np.abs(z[wgt > 0])) + 1e-9)
+        wgt = np.where(np.abs(z) < 1.0, (1 - z * z) ** 2, 0.0)
+    gain = (1.0 + gy @ c.reshape(3, 3) @ fx.T).astype(np.float32)
+    inner = gain[:bottom, left[1]:right[0]]
+    departs = float(np.abs(inner - 1.0).max())
+    return gain if min_gain < departs <= GAIN_MAX else None
+
+
+def _blown(img: np.ndarray, model: np.ndarray, level: float = SATURATED) -> np.ndarray:
+    """Pixels saturated in every channel and brighter than the model: overexposed
+    background, whatever the model says it should be."""
+    return (img.min(axis=2) >= level) & (img.mean(axis=2) > model.mean(axis=2))
 
 
 def segment_scene(img: np.ndarray, edges: list[LevelEdge], level: float | LevelLines,
@@ -462,19 +530,27 @@ def segment_scene(img: np.ndarray, edges: list[LevelEdge], level: float | LevelL
     sharp = cv2.GaussianBlur(f32, (0, 0), 1.0).reshape(h, w, -1)
     nc = sm.shape[2]
     both = np.concatenate([sm, tex[..., None], sharp], axis=2)
-    model = _model(_strip_signal(both, a0, a1), _strip_signal(both, b0, b1), xl, xr, h, w,
-                   lines)
+    sig_l, sig_r = _strip_signal(both, a0, a1), _strip_signal(both, b0, b1)
+    # An overexposed strip is flat white: its rows' roughness is the other strip's.
+    for sig, other in ((sig_l, sig_r), (sig_r, sig_l)):
+        flat = sig[:, :nc].min(axis=1) >= SATURATED
+        sig[flat, nc] = np.maximum(sig[flat, nc], other[flat, nc])
+    model = _model(sig_l, sig_r, xl, xr, h, w, lines)
     model, tex_model, sharp_model = model[..., :nc], model[..., nc], model[..., nc + 1:]
-    gain = _lens_falloff(sm, model, edges, (a0, a1), (b0, b1))
+    tex_ratio = (tex + 0.3) / (tex_model + 0.3)
+    bottom = int(max(edges[-1].y_left, edges[-1].y_right)) if len(edges) >= 2 else None
+    gain = _illumination_gain(sm, model, tex_ratio, (a0, a1), (b0, b1), bottom)
     if gain is not None:
-        model = model * gain[None, :, None]
-        sharp_model = sharp_model * gain[None, :, None]
+        model = model * gain[..., None]
+        sharp_model = sharp_model * gain[..., None]
     # Noise of the prediction, from the strips themselves.
     resid = np.concatenate([(sm[:, a0:a1] - model[:, a0:a1]).reshape(-1, sm.shape[2]),
                             (sm[:, b0:b1] - model[:, b0:b1]).reshape(-1, sm.shape[2])])
     sigma = float(np.median(np.linalg.norm(resid, axis=1))) + 0.5
     diff = np.linalg.norm(sm - model, axis=2)
-    tex_ratio = (tex + 0.3) / (tex_model + 0.3)
+    # Where the light saturates the picture (a wall by the window) the model, carried
+    # from a margin lit less, is darker than the picture can tell: no evidence there.
+    diff[_blown(sm, model)] = 0.0
     # Seeds are rougher than a table or a wall (only changes along the rows count, so
     # the edges of bands and of a flat shadow do not). Colour and roughness add up:
     # seeds close to the table in colour still differ in texture.
@@ -525,6 +601,7 @@ def segment_scene(img: np.ndarray, edges: list[LevelEdge], level: float | LevelL
         return float(np.median(np.concatenate([a[:, a0:a1].ravel(), a[:, b0:b1].ravel()])))
 
     residual = sharp - sharp_model
+    residual[_blown(sharp, sharp_model)] = 0.0
     d_sharp = np.linalg.norm(residual, axis=2)
     noise = margins_median(d_sharp) + 0.5
     colour = d_sharp / noise
