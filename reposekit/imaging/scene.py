@@ -421,15 +421,16 @@ def _illumination_gain(sm: np.ndarray, model: np.ndarray, tex_ratio: np.ndarray,
     lens darkening the corners, makes the middle brighter or darker than that line, every
     middle pixel then differs from the model, and the whole middle is taken for the heap.
     Light changes all three channels by the same ratio and leaves the texture alone: the
-    blocks of pixels (a fortieth of the width) whose ratio to the model is nearly gray,
-    that are no rougher than the model (``tex_ratio``) and not overexposed (the wall and
-    table around the heap, a cast shadow) give the ratio's mean. A smooth field is fitted
-    to those means, weighted by their precision (a mottled cloth scatters far more than a
-    wall) and robustly: blocks off it by over four times the scatter (a heap of the
-    table's colour and roughness, a shadow) do not count. The field is 1 at the strips'
-    centres, where the model is right: ``1 + u(q) P(q, t)``, ``q`` the column from -1 at
-    the left strip's centre to 1 at the right's, ``u = 1 - q^2``, ``t`` the row over the
-    height, ``P`` quadratic in each: a radial fall-off, a pool of light centred anywhere.
+    blocks of pixels (about a fortieth of the width, at least 16 px) whose ratio to the
+    model is nearly gray, that are no rougher than the model (``tex_ratio``) and not
+    overexposed (the wall and table around the heap; a cast shadow's too) give the
+    ratio's mean. A smooth field is fitted to those means, weighted by their precision (a
+    mottled cloth scatters far more than a wall) and robustly: blocks off it by over four
+    times the scatter (a shadow, a heap of the table's colour and roughness) do not count.
+    The field is 1 at the strips' centres, where the model is right: ``1 + u(q) P(q, t)``,
+    ``q`` the column from -1 at the left strip's centre to 1 at the right's, ``u = 1 -
+    q^2``, ``t`` the row over the height, ``P`` quadratic in each: a radial fall-off, a pool
+    of light centred anywhere.
     Rows from ``bottom`` on (the cloth or floor below the table's front) are not fitted.
     """
     h, w = sm.shape[:2]
@@ -494,7 +495,13 @@ def _illumination_gain(sm: np.ndarray, model: np.ndarray, tex_ratio: np.ndarray,
 def _blown(img: np.ndarray, model: np.ndarray, level: float = SATURATED) -> np.ndarray:
     """Pixels saturated in every channel and brighter than the model: overexposed
     background, whatever the model says it should be."""
-    return (img.min(axis=2) >= level) & (img.mean(axis=2) > model.mean(axis=2))
+    least = img[..., 0]
+    for ch in range(1, img.shape[2]):
+        least = np.minimum(least, img[..., ch])
+    blown = least >= level
+    if blown.any():  # (rare: only these pixels are compared with the model)
+        blown[blown] = img[blown].mean(axis=1) > model[blown].mean(axis=1)
+    return blown
 
 
 def segment_scene(img: np.ndarray, edges: list[LevelEdge], level: float | LevelLines,
