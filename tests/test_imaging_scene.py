@@ -105,6 +105,13 @@ def test_the_lifted_cylinder_standing_beside_the_heap_is_left_out(extra, share, 
     err = _errors(ok)
     assert err.mean() <= 0.3 and err.max() <= 1.0, (err.mean(), err.max())
     assert sum(any(warning in w for w in m.warnings) for _, m in ok) >= 10
+    # Where the outline still ends high on both sides, the reason names what it ran into
+    # (it said "walls or the image border": there are neither).
+    scene = [m.error.split("(read as a heap standing on the table)")[0] for _, m in results
+             if not m.ok]
+    high = [e for e in scene if "ends high on both sides" in e]
+    assert all("something standing beside it" in e for e in high), high
+    assert len(high) >= (3 if extra else 0)
 
 
 def test_an_outline_is_cut_where_it_comes_down_to_the_table_between_two_things():

@@ -21,12 +21,16 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.ndimage import median_filter
 
-__all__ = ["Flank", "FlankSplit", "FlankError", "find_flanks", "height_window",
+__all__ = ["Flank", "FlankSplit", "FlankError", "EndsHighError", "find_flanks", "height_window",
            "smooth_profile", "departure_toe"]
 
 
 class FlankError(ValueError):
     """The profile has no measurable flank."""
+
+
+class EndsHighError(FlankError):
+    """The profile ends high on both sides: neither side falls to the base."""
 
 
 @dataclass
@@ -337,8 +341,8 @@ def find_flanks(u: np.ndarray, v: np.ndarray, *, flanks: str = "auto",
         else:
             have = [s for s in ("left", "right") if sides[s] == "flank"]
             if not have:
-                raise FlankError("no flank found: the profile ends high on both sides "
-                                 "(walls or the image border)")
+                raise EndsHighError("no flank found: the profile ends high on both sides "
+                                    "(walls or the image border)")
             mode = "both" if len(have) == 2 else have[0]
             if mode != "both":
                 wall_side = "right" if mode == "left" else "left"

@@ -18,7 +18,7 @@ from .baseline import BaseError, BaseLine, detect_base
 from .binarize import binarize, parse_threshold
 from .contour import clean_mask, select_heap, upper_profile
 from .fit import line_clear_of_excursions, robust_line
-from .flanks import Flank, FlankError, departure_toe, find_flanks
+from .flanks import EndsHighError, Flank, FlankError, departure_toe, find_flanks
 from .load import ImageError, load_image, to_gray
 from .measurement import FlankResult, Measurement, Segment
 from .perspective import parse_points, rectify
@@ -730,8 +730,17 @@ def _read_scene(color, edges, lines, o, limits, px, classes, mask: np.ndarray
 
     # (a flank asked for by name stands against a wall on the other side, whose end is
     # not on the table)
-    base0, u, v, split = split_on(ends.get(o["flanks"], 0.5 * (ends["left"] + ends["right"])),
-                                  o["flanks"])
+    try:
+        base0, u, v, split = split_on(ends.get(o["flanks"],
+                                               0.5 * (ends["left"] + ends["right"])), o["flanks"])
+    except EndsHighError:
+        # (no wall stands at both ends of a heap on a table: what the outline runs into is
+        # standing beside it, joined to it in the picture)
+        raise FlankError("no flank found on the heap standing on the table: its outline ends "
+                         "high on both sides, where it runs into something standing beside it "
+                         "(the lifted cylinder, joined to the heap by strewn seeds or a "
+                         "shadow) or the walls of a container; set it further from the heap "
+                         "or leave it out of the picture (--roi)") from None
     if o["flanks"] == "auto" and split.mode != "both" and split.wall_top_v is not None:
         # A wall standing above the heap, the flank rising to its face (a box's): one slope
         # against it, on the table where that flank ends.
