@@ -734,8 +734,8 @@ def _read_scene(color, edges, lines, o, limits, px, classes, mask: np.ndarray
         base0, u, v, split = split_on(ends.get(o["flanks"],
                                                0.5 * (ends["left"] + ends["right"])), o["flanks"])
     except EndsHighError:
-        # (no wall stands at both ends of a heap on a table: what the outline runs into is
-        # standing beside it, joined to it in the picture)
+        # (a heap on a table has walls at both ends only in a container: what the outline
+        # runs into is most often standing beside it, joined to it in the picture)
         raise FlankError("no flank found on the heap standing on the table: its outline ends "
                          "high on both sides, where it runs into something standing beside it "
                          "(the lifted cylinder, joined to the heap by strewn seeds or a "
