@@ -408,6 +408,17 @@ def _roughness(gray: np.ndarray, sigma: float) -> np.ndarray:
     return cv2.medianBlur(a, k).astype(np.float32) / 8.0
 
 
+def _gray_ratio(img: np.ndarray, model: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Each pixel's ratio to the model (the mean over the channels, both offset by 1), and
+    how far its channels' ratios depart from that mean at most (0 for one channel): near 0
+    where only the light differs (a shadow, a lamp), not the colour."""
+    ratio = (img + 1.0) / (model + 1.0)
+    k = ratio.mean(axis=2)
+    if img.shape[2] == 1:
+        return k, np.zeros(k.shape, np.float32)
+    return k, np.abs(ratio / k[..., None] - 1.0).max(axis=2)
+
+
 def _illumination_gain(sm: np.ndarray, model: np.ndarray, tex_ratio: np.ndarray, left, right,
                        bottom: int | None = None, min_gain: float = GAIN_MIN
                        ) -> np.ndarray | None:
@@ -448,10 +459,7 @@ def _illumination_gain(sm: np.ndarray, model: np.ndarray, tex_ratio: np.ndarray,
                               4 * hb, 4 * wb, -1)
 
     sm_, model_ = shrink(sm), shrink(model)
-    ratio = (sm_ + 1.0) / (model_ + 1.0)
-    k = ratio.mean(axis=2)
-    chroma = (np.abs(ratio / k[..., None] - 1.0).max(axis=2) if sm.shape[2] == 3
-              else np.zeros(k.shape, np.float32))
+    k, chroma = _gray_ratio(sm_, model_)
     use = (chroma < 0.04) & (shrink(tex_ratio)[..., 0] < 1.4) & (model_.mean(axis=2) > 20.0) \
         & (sm_.min(axis=2) < SATURATED)
     cols = (np.arange(4 * wb) + 0.5) * f
@@ -583,9 +591,7 @@ def segment_scene(img: np.ndarray, edges: list[LevelEdge], level: float | LevelL
     # not rough like seeds.
     shadow = np.zeros((h, w), bool)
     if sm.shape[2] == 3:
-        ratio = (sm + 1.0) / (model + 1.0)
-        k = ratio.mean(axis=2)
-        chroma = np.abs(ratio / k[..., None] - 1.0).max(axis=2)
+        k, chroma = _gray_ratio(sm, model)
         shadow = differs & (k < 0.97) & (chroma < 0.035) & ~rough & (label == 1)
     heap = differs & ~shadow
     # Thin horizontal slivers along a band boundary beside the heap (its colour blurred
