@@ -111,7 +111,8 @@ def test_the_lifted_cylinder_standing_beside_the_heap_is_left_out(extra, share, 
              if not m.ok]
     high = [e for e in scene if "ends high on both sides" in e]
     assert all("something standing beside it" in e for e in high), high
-    assert len(high) >= (3 if extra else 0)
+    if extra:  # (the strewn seeds join the tube to the heap: such refusals are there)
+        assert len(high) >= 3, high
 
 
 def test_an_outline_is_cut_where_it_comes_down_to_the_table_between_two_things():
