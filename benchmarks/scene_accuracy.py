@@ -3,7 +3,10 @@ views (:mod:`reposekit.synth`, ``--kind side``).
 
 Prints one JSON object: for each set of seeds, how many scenes were measured, the flank
 errors (mean and worst of |measured - truth|, deg), the worst antisymmetric part
-(left error - right error) / 2, the worst error of the camera roll, the flanks more than
+(left error - right error) / 2, the same three against the outline as drawn
+(``against_drawn_outline``: ``truth["left_outline_deg"]``, the straight line through the
+heap's drawn edge, its grains included, over the fitted heights; it departs from the cone's
+tangent lines by 0.13 deg rms), the worst error of the camera roll, the flanks more than
 1 and 2 deg off with ``ok: true``, how honest the standard errors are (the rms of error
 over standard error, ``error_over_se_rms``, and the share of flanks within two standard
 errors, ``within_2se_share``: 1 and 0.95 for honest ones), the scenes measured by one flank
@@ -178,8 +181,29 @@ def _one(job) -> dict:
         out[f"{side}_err"] = None if got is None or t[f"{side}_deg"] is None else (
             got - t[f"{side}_deg"])
         out[f"{side}_se"] = getattr(m, f"{side}_se_deg")
+        drawn = t.get(f"{side}_outline_deg")
+        out[f"{side}_outline_err"] = None if got is None or drawn is None else got - drawn
         if got is not None and t[f"{side}_deg"] is None:
             out["spurious"].append(side)   # a flank where the box or wall stands
+    return out
+
+
+def _errors(ok: list[dict], key: str) -> dict:
+    """Flank errors ``{side}_{key}`` of the scenes ``ok``: mean and worst of their sizes, and
+    the worst antisymmetric part (left - right) / 2 where both flanks were measured."""
+    pairs = [(r, [abs(r[f"{s}_{key}"]) for s in ("left", "right")
+                  if r.get(f"{s}_{key}") is not None]) for r in ok]
+    pairs = [(r, e) for r, e in pairs if e]
+    worst = np.array([max(e) for _, e in pairs])
+    out = {"flank_error_mean_deg": float(np.mean([v for _, e in pairs for v in e])),
+           "flank_error_worst_deg": float(worst.max()),
+           "worst_seed": pairs[int(worst.argmax())][0]["seed"]}
+    two = [r for r in ok if r.get(f"left_{key}") is not None
+           and r.get(f"right_{key}") is not None]
+    if two:
+        anti = np.array([abs(r[f"left_{key}"] - r[f"right_{key}"]) / 2 for r in two])
+        out.update(antisymmetric_worst_deg=float(anti.max()),
+                   antisymmetric_seed=two[int(anti.argmax())]["seed"])
     return out
 
 
@@ -194,11 +218,10 @@ def summarize(rows: list[dict]) -> dict:
     out = {"scenes": len(rows), "measured": sum(r["ok"] for r in rows)}
     out["measured_share"] = out["measured"] / max(len(rows), 1)
     if ok:
-        errs = [[abs(e) for e in (r["left_err"], r["right_err"]) if e is not None] for r in ok]
-        worst = np.array([max(e) for e in errs])
+        out.update(_errors(ok, "err"))
+        worst = np.array([max(abs(e) for e in (r["left_err"], r["right_err"]) if e is not None)
+                          for r in ok])
         out.update(
-            flank_error_mean_deg=float(np.mean([v for e in errs for v in e])),
-            flank_error_worst_deg=float(worst.max()), worst_seed=ok[int(worst.argmax())]["seed"],
             roll_error_worst_deg=float(max(abs(r["roll_err"]) for r in ok)),
             over_1deg=[[r["seed"], round(float(w), 3)] for r, w in zip(ok, worst, strict=True)
                        if w > 1.0],
@@ -210,11 +233,10 @@ def summarize(rows: list[dict]) -> dict:
             # How honest the standard errors are: 1 and 95 % where they are.
             out.update(error_over_se_rms=float(np.sqrt(np.mean(z * z))),
                        within_2se_share=float(np.mean(np.abs(z) <= 2.0)))
-        two = [r for r in ok if r["left_err"] is not None and r["right_err"] is not None]
-        if two:
-            anti = np.array([abs(r["left_err"] - r["right_err"]) / 2 for r in two])
-            out.update(antisymmetric_worst_deg=float(anti.max()),
-                       antisymmetric_seed=two[int(anti.argmax())]["seed"])
+        drawn = [r for r in ok if r.get("left_outline_err") is not None
+                 or r.get("right_outline_err") is not None]
+        if drawn:
+            out["against_drawn_outline"] = _errors(drawn, "outline_err")
     out["spurious_flank"] = [[r["seed"], side] for r in rows if r["ok"]
                              for side in r.get("spurious", [])]
     out["one_flank_refused"] = [r["seed"] for r in rows if r["ok"] and r.get("lone")]

@@ -11,7 +11,10 @@ is drawn with ``kind="wall"``. Every random choice comes from ``seed``.
 The truth is exact by construction: grains are placed on the flank lines with an
 offset distribution that is the same all along them, so the visible edge is the
 flank line shifted parallel to itself, and noise, blur and compression do not
-move edges on average.
+move edges on average. Any one heap's grains stand where chance put them, so its drawn
+edge turns a little from the line; ``truth["left_outline_deg"]`` and
+``["right_outline_deg"]`` are the drawn edge's own lines (:mod:`reposekit.synth_outline`),
+the seeds standing proud left out.
 
 ``python -m reposekit.synth --out images`` regenerates the sample images of the
 repository and their ``truth.csv``.
@@ -30,8 +33,17 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from .synth_outline import outline_tilt
+
 __all__ = ["SynthHeap", "synth_heap", "random_params", "read_truth", "write_samples",
            "SAMPLES", "main"]
+
+
+#: Heights of a flank (fractions from toe to apex) its drawn outline is fitted over, for
+#: ``truth["left_outline_deg"]`` and ``["right_outline_deg"]``: the reading's window for a
+#: heap whose toes are where its outline meets the base line (``FIT_RANGE["base line"]`` of
+#: :mod:`reposekit.imaging.pipeline`).
+OUTLINE_WINDOW = (0.2, 0.8)
 
 
 @dataclass
@@ -308,14 +320,23 @@ def synth_heap(*, megapixels: float = 1.0, aspect: float = 4 / 3, left_deg: floa
     n_proud = max(1, len(seeds) // 60)
     proud_idx = rng.choice(len(seeds), size=min(n_proud, len(seeds)), replace=False) \
         if seeds else []
+    grains_drawn = np.zeros((H, W), np.uint8)  # their coverage, for the outline's truth
     for k, (uu, vv) in enumerate(seeds):
         lift = 0.9 * grain if k in set(np.atleast_1d(proud_idx).tolist()) else 0.0
         x, y = to_xy(uu, vv + lift)
         tone = heap_tone * rng.uniform(0.85, 1.15)
-        ax = (int(round(0.5 * grain * 16)), int(round(0.32 * grain * 16)))
-        cv2.ellipse(canvas, (int(round(x * 16)), int(round(y * 16))), ax,
-                    float(rng.uniform(0, 180)), 0, 360, float(np.clip(tone, 0, 255)), -1,
-                    cv2.LINE_AA, 4)
+        shape = ((int(round(x * 16)), int(round(y * 16))),
+                 (int(round(0.5 * grain * 16)), int(round(0.32 * grain * 16))),
+                 float(rng.uniform(0, 180)), 0, 360)
+        cv2.ellipse(canvas, *shape, float(np.clip(tone, 0, 255)), -1, cv2.LINE_AA, 4)
+        if not lift:  # (a seed standing proud sits on the slope, it is not of it)
+            cv2.ellipse(grains_drawn, *shape, 255, -1, cv2.LINE_AA, 4)
+    outline = np.maximum(heap_alpha, grains_drawn.astype(np.float32) / 255)
+    corner, inside = to_xy(corner_u, h_corner), to_xy(corner_u, 0.3 * h_corner)
+    drawn = {side: None if toe is None else angle + outline_tilt(
+        outline, to_xy(toe, 0.0), corner, inside, grain, OUTLINE_WINDOW)
+        for side, toe, angle in (("left", toes[0], left_deg), ("right", toes[1], right_deg))}
+    del outline, grains_drawn, heap_alpha
     # Loose seeds on the table, clear of the toes.
     for _ in range(loose_seeds):
         side_toes = [t for t in toes if t is not None]
@@ -353,6 +374,7 @@ def synth_heap(*, megapixels: float = 1.0, aspect: float = 4 / 3, left_deg: floa
         "kind": kind, "wall_side": wall_side if kind == "wall" else None,
         "left_deg": (left_deg if (kind == "cone" or wall_side == "right") else None),
         "right_deg": (right_deg if (kind == "cone" or wall_side == "left") else None),
+        "left_outline_deg": drawn["left"], "right_outline_deg": drawn["right"],
         "roll_deg": roll_deg, "height_px": float(h_corner), "apex_px": (float(ax_), float(ay_)),
         "base_point_px": (float(base_x), float(base_y)), "width": W, "height": H,
         "megapixels": megapixels, "polarity": polarity, "noise": noise, "blur": blur,

@@ -31,8 +31,16 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
-__all__ = ["Scene", "scene_photo", "random_scene", "turn_camera", "ellipse_tangents", "TABLES",
-           "SEEDS"]
+from .synth_outline import outline_tilt
+
+__all__ = ["Scene", "scene_photo", "random_scene", "turn_camera", "ellipse_tangents",
+           "OUTLINE_WINDOW", "TABLES", "SEEDS"]
+
+#: Heights of a flank (fractions from toe to apex) its drawn outline is fitted over, for
+#: ``truth["left_outline_deg"]`` and ``["right_outline_deg"]``: the reading's window for a
+#: heap standing on a bench's level edges (``FIT_RANGE["straight flank"]`` of
+#: :mod:`reposekit.imaging.pipeline`).
+OUTLINE_WINDOW = (0.06, 0.9)
 
 #: Table finishes: BGR colour of the top and whether it has wood grain.
 TABLES = {
@@ -297,6 +305,7 @@ def scene_photo(*, width: int = 640, aspect: float = 4 / 3, cone_deg: float = 32
     # Grains along the straight flanks, offset inward by the same distribution all along
     # (the visible edge stays parallel to the tangent line).
     canvas = np.clip(img, 0, 255).astype(np.uint8)
+    grains_drawn = np.zeros((H, W), np.uint8)  # their coverage, for the outline's truth
     for (x0, w0), ang, sgn in (((tlx, tlw), left_true, 1), ((trx, trw), right_true, -1)):
         if box == ("left" if sgn > 0 else "right"):
             continue  # (that half is not there)
@@ -311,10 +320,20 @@ def scene_photo(*, width: int = 640, aspect: float = 4 / 3, cone_deg: float = 32
             tone = seed_bgr * float(rng.uniform(0.85, 1.1)) * (
                 1 + 0.18 * math.tanh(-side * (gx - ax) / r0)) * (
                 1.0 - light_gradient * (0.5 + side * gx / W))
-            cv2.ellipse(canvas, (int(round(px * 16)), int(round(py * 16))),
-                        (int(0.5 * grain * 16), int(0.33 * grain * 16)),
-                        float(rng.uniform(0, 180)), 0, 360,
-                        tuple(float(c) for c in np.clip(tone, 0, 255)), -1, cv2.LINE_AA, 4)
+            shape = ((int(round(px * 16)), int(round(py * 16))),
+                     (int(0.5 * grain * 16), int(0.33 * grain * 16)),
+                     float(rng.uniform(0, 180)), 0, 360)
+            cv2.ellipse(canvas, *shape, tuple(float(c) for c in np.clip(tone, 0, 255)), -1,
+                        cv2.LINE_AA, 4)
+            cv2.ellipse(grains_drawn, *shape, 255, -1, cv2.LINE_AA, 4)
+    outline = np.maximum(heap, grains_drawn.astype(np.float32) / 255)
+    toes_img = [to_img(tlx, tlw), to_img(trx, trw)]
+    apex_img = to_img(ax, aw)
+    drawn = {side_: None if box == side_ else true_ + outline_tilt(
+        outline, toe, apex_img, toes_img[1 - k], grain, OUTLINE_WINDOW)
+        for k, (side_, true_, toe) in enumerate(
+            (("left", left_true, toes_img[0]), ("right", right_true, toes_img[1])))}
+    del grains_drawn
     _strew_seeds(canvas, int(loose_seeds), np.random.default_rng([seed, 7]), heap, top,
                  to_img, r0, se, grain, seed_bgr, side, light_gradient, W)
     tube_px = None
@@ -337,6 +356,7 @@ def scene_photo(*, width: int = 640, aspect: float = 4 / 3, cone_deg: float = 32
 
     truth = {
         "left_deg": left_true, "right_deg": right_true, "roll_deg": roll_deg,
+        "left_outline_deg": drawn["left"], "right_outline_deg": drawn["right"],
         "elevation_deg": elevation_deg, "cone_deg": cone_deg, "skew": skew,
         "toes_px": [list(map(float, to_img(tlx, tlw))), list(map(float, to_img(trx, trw)))],
         "apex_px": list(map(float, to_img(ax, aw))),
@@ -348,7 +368,7 @@ def scene_photo(*, width: int = 640, aspect: float = 4 / 3, cone_deg: float = 32
         "width": W, "height": H, "grain_px": grain, "seed": seed, "box": box,
     }
     if box is not None:
-        truth[f"{box}_deg"] = None
+        truth[f"{box}_deg"] = truth[f"{box}_outline_deg"] = None
         truth["box_px"] = [list(map(float, to_img(x, w))) for x, w in (
             (x_in, -r0 * se), (x_out, 1.2 * h_cone * ce + r0 * se))]
     return Scene(image, jpeg, truth)
@@ -449,10 +469,13 @@ def turn_camera(scene: Scene, yaw_deg: float, focal: float = 0.9) -> Scene:
     level = tilt(mapped(centre), mapped(ahead))
     toes = [mapped(p) for p in t["toes_px"]]
     apex = mapped(t["apex_px"])
-    if t.get("left_deg") is not None:
-        t["left_deg"] = level - tilt(toes[0], apex)
-    if t.get("right_deg") is not None:
-        t["right_deg"] = tilt(apex, toes[1]) - level
+    for side, now in (("left", lambda: level - tilt(toes[0], apex)),
+                      ("right", lambda: tilt(apex, toes[1]) - level)):
+        if t.get(f"{side}_deg") is not None:
+            # The drawn outline keeps its small tilt from the tangent line (to first order).
+            drawn_tilt = t[f"{side}_outline_deg"] - t[f"{side}_deg"]
+            t[f"{side}_deg"] = now()
+            t[f"{side}_outline_deg"] = t[f"{side}_deg"] + drawn_tilt
     t.update(roll_deg=level, toes_px=toes, apex_px=apex,
              footprint_center_px=mapped(centre), yaw_deg=float(yaw_deg), focal=float(focal),
              table_back_px=[mapped(p) for p in t["table_back_px"]],

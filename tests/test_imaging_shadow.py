@@ -5,7 +5,9 @@ measurement and of :mod:`reposekit.synth`): a lamp at one side casts the heap's 
 the table (length, darkness and softness varied, on either side), cameras 2-10 deg above
 the table, roll up to 3 deg in half of them, side-lighting gradients, wood and plastic
 tables with their front edge, a cloth or floor below. Truth: the flank lines' angles to
-the table's edges, exact by construction.
+the table's edges, exact by construction; and the straight lines of each flank's outline as
+drawn (its grains make it depart from the cone's by 0.13 deg rms), what the reading's own
+errors are measured against where the two flanks' are compared.
 """
 
 from __future__ import annotations
@@ -24,13 +26,14 @@ def results(measure_scenes):
     return measure_scenes("shadow", SEEDS)
 
 
-def _errors(results):
+def _errors(results, truth="deg"):
     """(left, right) measured - truth of each scene measured; NaN for a flank refused while
-    the other was measured alone."""
+    the other was measured alone. ``truth``: ``"deg"`` the cone's tangent lines,
+    ``"outline_deg"`` the straight lines of the outline as drawn, grains and all."""
     rows = []
     for t, m in results:
         if m.ok:
-            rows.append([np.nan if got is None else got - t[f"{s}_deg"] for s, got in
+            rows.append([np.nan if got is None else got - t[f"{s}_{truth}"] for s, got in
                          (("left", m.left_deg), ("right", m.right_deg))])
     return np.array(rows)
 
@@ -83,21 +86,23 @@ def test_standard_errors_are_honest(results, se_honesty):
     assert 0.75 <= rms <= 1.2 and within_2 >= 0.88
 
 
-def test_antisymmetric_part_stays_bounded(results):
-    # What holds today (see the xfail below for the issue's bound).
+def test_antisymmetric_part_against_the_cone_stays_bounded(results):
+    # Against the cone's tangent lines the grains' own roughness (0.13 deg rms a flank, see
+    # test_synth_scenes) is in each flank's error: 0.36 deg at worst (seed 29).
     e = _errors(results)
     assert np.nanmax(np.abs(e[:, 0] - e[:, 1]) / 2) <= 0.40
 
 
-@pytest.mark.xfail(strict=True, reason="issue 16 bound not met: worst antisymmetric error "
-                   "0.36 deg (seed 29). The base no longer tilts (roll within 0.2 deg of the "
-                   "table's); what is left is each flank's own error, and the same heaps in "
-                   "ideal contrast, read by measure over the same window, give 0.26 already")
 def test_shadow_does_not_tilt_the_flanks_apart(results):
-    # A tilted base shows as opposite errors on the two flanks (left - right) / 2.
-    e = _errors(results)
+    # A tilted base shows as opposite errors on the two flanks, (left - right) / 2. Measured
+    # against the outline the picture shows (its straight lines over the fitted heights), so
+    # that what is left is the reading's: 0.25 deg at worst (0.28 and 0.23 on shadow seeds
+    # 1000-1059 and 3000-3059), where the grains' chance tilts add 0.36.
+    e = _errors(results, "outline_deg")
     anti = np.abs(e[:, 0] - e[:, 1]) / 2
     assert np.nanmax(anti) <= 0.3, f"worst antisymmetric error {np.nanmax(anti):.3f} deg"
+    flank = np.abs(e[np.isfinite(e)])
+    assert flank.mean() <= 0.12 and flank.max() <= 1.0  # (0.08 and 0.49)
 
 
 def test_roll_is_the_camera_roll_from_the_table_edges(results):

@@ -35,6 +35,22 @@ def test_summary_of_known_errors(script):
     assert s["refused"] == [[4, "no heap"]]
 
 
+def test_summary_against_the_drawn_outline_where_it_is_known(script):
+    rows = [{"seed": 1, "ok": True, "left_err": 0.4, "right_err": -0.2, "roll_err": 0.0,
+             "left_outline_err": 0.1, "right_outline_err": -0.3},
+            {"seed": 2, "ok": True, "left_err": 0.2, "right_err": None, "roll_err": 0.0,
+             "left_outline_err": 0.5, "right_outline_err": None}]
+    s = script.summarize(rows)
+    d = s["against_drawn_outline"]
+    assert d["flank_error_mean_deg"] == pytest.approx(0.3)
+    assert (d["flank_error_worst_deg"], d["worst_seed"]) == (pytest.approx(0.5), 2)
+    assert (d["antisymmetric_worst_deg"], d["antisymmetric_seed"]) == (pytest.approx(0.2), 1)
+    assert s["antisymmetric_worst_deg"] == pytest.approx(0.3)
+    assert "against_drawn_outline" not in script.summarize([{**r, "left_outline_err": None,
+                                                              "right_outline_err": None}
+                                                             for r in rows])
+
+
 def test_printed_figures_are_those_of_the_scenes(script, capsys, measure_scenes):
     assert script.main(["--kind", "shadow", "--seeds", "3-4", "--jobs", "1"]) == 0
     out = json.loads(capsys.readouterr().out)

@@ -59,6 +59,25 @@ def test_flank_lines_are_exact_without_texture(roll):
     assert max(v) == pytest.approx(hc * (1 - 0.08 / 2), rel=0.03)  # rounded apex below corner
 
 
+def test_the_drawn_outline_departs_from_the_flank_line_by_chance_only():
+    # Each heap's grains turn its drawn edge by chance, either way, a few tenths at most.
+    d = np.array([[h.truth[f"{s}_outline_deg"] - h.truth[f"{s}_deg"] for s in ("left", "right")]
+                  for h in (synth_heap(megapixels=0.3, left_deg=25.0, right_deg=32.0,
+                                       roll_deg=1.0, seed=seed) for seed in range(16))])
+    assert 0.03 <= np.sqrt(np.mean(d ** 2)) <= 0.3 and np.abs(d).max() <= 0.8
+    assert abs(d.mean()) <= 0.1
+
+
+def test_the_drawn_outline_of_fine_grains_is_the_flank_line():
+    h = synth_heap(megapixels=0.8, left_deg=26.0, right_deg=33.0, roll_deg=2.0, noise=0,
+                   blur=0, jpeg_quality=None, grain_frac=0.0001, shadow=False, seed=2)
+    assert h.truth["left_outline_deg"] == pytest.approx(26.0, abs=0.05)
+    assert h.truth["right_outline_deg"] == pytest.approx(33.0, abs=0.05)
+    w = synth_heap(megapixels=0.3, kind="wall", wall_side="left", right_deg=28, seed=4)
+    assert w.truth["left_outline_deg"] is None
+    assert w.truth["right_outline_deg"] == pytest.approx(28, abs=0.8)
+
+
 def test_wall_heap_has_one_flank():
     h = synth_heap(megapixels=0.3, kind="wall", wall_side="left", right_deg=28, seed=4)
     assert h.truth["left_deg"] is None and h.truth["right_deg"] == 28

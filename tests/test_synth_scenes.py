@@ -9,7 +9,13 @@ import numpy as np
 import pytest
 
 from reposekit.imaging.perspective import cone_angle_from_silhouette, silhouette_angle_of_cone
-from reposekit.synth_scenes import TABLES, ellipse_tangents, random_scene, scene_photo
+from reposekit.synth_outline import outline_tilt
+from reposekit.synth_scenes import (
+    TABLES,
+    ellipse_tangents,
+    random_scene,
+    scene_photo,
+)
 
 
 @pytest.mark.parametrize("p", [(3.0, 2.0, 1.0, 0.4), (-0.5, 1.5, 2.0, 0.7), (0.2, 5.0, 1.0, 0.01)])
@@ -92,6 +98,73 @@ def test_shadow_is_darker_table_of_the_same_colour_on_the_far_side_from_the_lamp
     assert np.allclose(b / b.sum(), a / a.sum(), atol=0.02)  # same hue
     with pytest.raises(ValueError):
         scene_photo(width=200, cone_deg=25.0, elevation_deg=30.0)  # above the slope
+
+
+def _triangle_coverage(pts, shape=(300, 400), k=8):
+    """Share of each pixel inside the triangle ``pts`` (pixel centres at integers), from
+    k x k samples a pixel."""
+    ys, xs = np.mgrid[0:shape[0] * k, 0:shape[1] * k]
+    xs, ys = (xs + 0.5) / k - 0.5, (ys + 0.5) / k - 0.5
+    (x0, y0), (x1, y1), (x2, y2) = pts
+    sides = [(bx - ax) * (ys - ay) - (by - ay) * (xs - ax)
+             for (ax, ay), (bx, by) in (((x0, y0), (x1, y1)), ((x1, y1), (x2, y2)),
+                                        ((x2, y2), (x0, y0)))]
+    inside = ((sides[0] >= 0) & (sides[1] >= 0) & (sides[2] >= 0)) | (
+        (sides[0] <= 0) & (sides[1] <= 0) & (sides[2] <= 0))
+    return inside.reshape(shape[0], k, shape[1], k).mean(axis=(1, 3)).astype(np.float32)
+
+
+@pytest.mark.parametrize("side", ["left", "right"])
+@pytest.mark.parametrize("tilt", [-0.4, 0.0, 0.3])
+def test_outline_tilt_of_a_straight_edge_turned_about_the_toe(side, tilt):
+    # A heap whose flank was drawn turned by `tilt` deg about its toe (outwards at the apex
+    # for positive): the tilt read from the line toe-apex is that angle.
+    toes, apex = [(60.0, 250.0), (340.0, 250.0)], np.array([200.0, 80.0])
+    k = 0 if side == "left" else 1
+    toe = np.array(toes[k])
+    a = math.radians(tilt if side == "left" else -tilt)  # counterclockwise on screen: y up
+    rel = apex - toe
+    turned = toe + [rel[0] * math.cos(a) + rel[1] * math.sin(a),
+                    -rel[0] * math.sin(a) + rel[1] * math.cos(a)]
+    got = outline_tilt(_triangle_coverage([toes[0], turned, toes[1]]), toe, apex, toes[1 - k],
+                       grain=3.0, window=(0.06, 0.9))
+    assert got == pytest.approx(tilt, abs=0.01)
+
+
+def test_the_drawn_outline_departs_from_the_tangent_lines_by_chance_only():
+    # The grains along each flank make its drawn edge a little rough: its straight line is
+    # off the cone's tangent by a few tenths of a degree either way, not on average.
+    d = np.array([[t["left_outline_deg"] - t["left_deg"], t["right_outline_deg"] - t["right_deg"]]
+                  for t in (scene_photo(**{**random_scene(s, "shadow"), "width": 400}).truth
+                            for s in range(16))])
+    assert 0.04 <= np.sqrt(np.mean(d ** 2)) <= 0.3
+    assert abs(d.mean()) <= 0.08 and np.abs(d).max() <= 0.8
+    box = scene_photo(**{**random_scene(3, "shadow"), "width": 400, "box": "left"}).truth
+    assert box["left_outline_deg"] is None and box["right_outline_deg"] is not None
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_the_drawn_outline_truth_is_the_edge_the_picture_shows(seed):
+    # Coarse grains, black on white, no noise, blur or JPEG: the edge a threshold finds,
+    # fitted column by column, turns from the tangent line by the grains' chance, and the
+    # outline truth (found along normals to that line in the drawn coverage) follows it.
+    sc = scene_photo(width=640, cone_deg=30.0 + 2 * seed, skew=0.1, elevation_deg=2.0,
+                     shadow=False, noise=0.0, blur=0.0, jpeg_quality=None, grain_frac=0.014,
+                     table="white plastic", wall_tone=210.0, seeds="rape", light_gradient=0.0,
+                     seed=seed)
+    t = sc.truth
+    dark = sc.image.mean(axis=2) < 120
+    ax = t["apex_px"][0]
+    for side, (tx, _) in zip(("left", "right"), t["toes_px"], strict=True):
+        # Columns of the window's heights along the line (chosen by the line, not by the
+        # edge found: choosing by the edge's own heights would bias its slope).
+        cols = np.arange(int(tx + 0.06 * (ax - tx)), int(tx + 0.9 * (ax - tx)),
+                         1 if ax > tx else -1)
+        tops = np.array([np.argmax(dark[:, c]) for c in cols], float)
+        slope = np.polyfit(cols, tops, 1)[0]
+        got = math.degrees(math.atan(abs(slope)))
+        assert got == pytest.approx(t[f"{side}_outline_deg"], abs=0.08), side
+        assert abs(t[f"{side}_outline_deg"] - t[f"{side}_deg"]) < 0.8
 
 
 def test_every_random_step_follows_the_seed():
