@@ -36,7 +36,7 @@ import numpy as np
 from .synth_outline import outline_tilt
 
 __all__ = ["SynthHeap", "synth_heap", "random_params", "read_truth", "write_samples",
-           "SAMPLES", "main"]
+           "SAMPLES", "OUTLINE_WINDOW", "main"]
 
 
 #: Heights of a flank (fractions from toe to apex) its drawn outline is fitted over, for

@@ -29,6 +29,7 @@ def outline_tilt(coverage: np.ndarray, toe, apex, inside, grain: float,
     ``window[0]`` to ``window[1]`` of the way up, as the outermost point where the
     coverage reaches one half; a least-squares line through those points gives its tilt
     from the line toe-apex. Positive: the outline rises faster (outwards towards the apex).
+    NaN where fewer than 10 such points are found (a flank a few pixels long).
     """
     toe, apex = np.asarray(toe, float), np.asarray(apex, float)
     u = apex - toe
@@ -46,6 +47,8 @@ def outline_tilt(coverage: np.ndarray, toe, apex, inside, grain: float,
                     borderMode=cv2.BORDER_CONSTANT, borderValue=0.0)
     hit = np.argmax(cov >= 0.5, axis=1)
     keep = (cov[np.arange(len(s)), hit] >= 0.5) & (hit > 0)
+    if keep.sum() < 10:
+        return math.nan
     i, rows = hit[keep], np.nonzero(keep)[0]
     c0, c1 = cov[rows, i - 1], cov[rows, i]
     edge = d[i - 1] + (d[i] - d[i - 1]) * (0.5 - c0) / (c1 - c0)

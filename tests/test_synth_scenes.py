@@ -143,6 +143,16 @@ def test_the_drawn_outline_departs_from_the_tangent_lines_by_chance_only():
     assert box["left_outline_deg"] is None and box["right_outline_deg"] is not None
 
 
+def test_outline_truths_are_fitted_over_the_readings_windows():
+    from reposekit import synth, synth_scenes
+    from reposekit.imaging.pipeline import FIT_RANGE
+
+    assert synth_scenes.OUTLINE_WINDOW == FIT_RANGE["straight flank"]
+    assert synth.OUTLINE_WINDOW == FIT_RANGE["base line"]
+    assert math.isnan(outline_tilt(np.zeros((20, 20), np.float32), (2, 18), (6, 14), (10, 18),
+                                   grain=3.0, window=(0.06, 0.9)))
+
+
 @pytest.mark.parametrize("seed", range(4))
 def test_the_drawn_outline_truth_is_the_edge_the_picture_shows(seed):
     # Coarse grains, black on white, no noise, blur or JPEG: the edge a threshold finds,
