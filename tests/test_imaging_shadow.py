@@ -249,7 +249,7 @@ def test_a_gray_picture_of_a_scene_is_read_as_a_heap_on_the_table():
 
 
 @pytest.mark.parametrize("light, at_least", [("vignette", 11), ("lamp", 11),
-                                             ("lamp-side", 11), ("window", 8)])
+                                             ("lamp-side", 11), ("window", 11)])
 def test_uneven_light_does_not_make_the_whole_middle_a_heap(load_benchmark, light, at_least):
     # The bands read in the margins are lit otherwise than the same bands at the middle (a
     # lens darkening the corners by 30 %; a lamp's pool of light, 15 % brighter at the
@@ -259,7 +259,10 @@ def test_uneven_light_does_not_make_the_whole_middle_a_heap(load_benchmark, ligh
     # With a lens's fall-off read from the wall's rows alone, 53, 4, 2 and 32 of shadow
     # scenes 0-59 were measured (none vignetted without it). The light's field, fitted to
     # the blocks of wall and table that differ from the model by a gray ratio alone, now
-    # scales the model, and overexposed pixels are no evidence: 58, 58, 59 and 44.
+    # scales the model, and overexposed pixels are no evidence: 58, 58, 59 and 44. A margin
+    # strip clipped at white is given the colour the light's line through the rest of its
+    # rows reaches there (it was carried as white, darker than the wall beyond it): the
+    # window's 44 became 55 (of these 12: 8, now 11).
     lit = load_benchmark("scene_accuracy")._perturbations()[light]
     measured = 0
     for seed in range(12):
@@ -316,3 +319,37 @@ def test_the_lights_field_is_recovered_under_a_heap_and_not_invented():
     assert np.sqrt(np.mean(err[mid & ~patch] ** 2)) < 0.005
     assert err[mid & ~patch].max() < 0.025, err[mid & ~patch].max()
     assert err[patch].max() < 0.015, err[patch].max()
+
+
+@pytest.mark.parametrize("left", [True, False])
+def test_an_overexposed_margin_strip_is_given_the_colour_the_light_would_have_given(left):
+    # A wall lit by a window beside it, 1.4 times brighter at that margin than the wall's
+    # tone and 0.8 at the other, clipped at white there; a dark heap in the lower rows
+    # takes a third of them. The clipped strip's colour over the other's is the light's
+    # ratio between the two strips' centres, whatever the heap.
+    from reposekit.imaging.scene import STRIP, _unclipped_ratio
+
+    h, w = 200, 600
+    rng = np.random.default_rng(5)
+    yy, xx = np.mgrid[0:h, 0:w].astype(np.float64)
+    (a0, a1), (b0, b1) = ((int(a * w), int(b * w)) for a, b in STRIP)
+    xl, xr = (a0 + a1) / 2, (b0 + b1) / 2
+    q = xx / (w - 1) if left else 1 - xx / (w - 1)
+    light = 1.4 - 0.6 * q
+    tone = np.array([190.0, 200.0, 210.0])
+    img = np.clip(tone * light[..., None] + rng.normal(0, 2.0, (h, w, 3)), 0, 255)
+    heap = (yy > 100) & (np.abs(xx - 300) < 100)
+    img[heap] = 60.0
+    sig_l, sig_r = img[:, a0:a1].mean(axis=1), img[:, b0:b1].mean(axis=1)
+    clipped, other = (sig_l, sig_r) if left else (sig_r, sig_l)
+    flat = clipped.min(axis=1) >= 245
+    assert flat.all()
+    r = _unclipped_ratio(img.astype(np.float32), flat, other, (a1, b0), (xl, xr), left)
+    c_near, c_far = (xl, xr) if left else (xr, xl)
+    want = (1.4 - 0.6 * (c_near / (w - 1) if left else 1 - c_near / (w - 1))) / (
+        1.4 - 0.6 * (c_far / (w - 1) if left else 1 - c_far / (w - 1)))
+    # (to 1.5 %: the pixels kept just short of white are those the noise made darker)
+    assert r == pytest.approx(np.full(3, want), rel=0.015)
+    # Nothing left to say: the whole near half clipped.
+    assert _unclipped_ratio(np.full((h, w, 3), 255.0, np.float32), flat, other, (a1, b0),
+                            (xl, xr), left) is None

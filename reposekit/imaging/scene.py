@@ -112,6 +112,39 @@ class LevelLines:
         return float(np.degrees(np.arctan(self.slope_at(float(x), float(y)))))
 
 
+def _unclipped_ratio(sm: np.ndarray, flat: np.ndarray, other: np.ndarray, between,
+                     centres, left: bool) -> np.ndarray | None:
+    """Colour of an overexposed margin strip over the other strip's, in its rows ``flat``
+    (a wall beside a window, clipped at white there): what the straight line the model
+    draws from the other strip through the unsaturated pixels of those rows reaches at it.
+
+    ``sm`` is the picture (H x W x channels), ``other`` the other strip's colour (rows x
+    channels), ``between`` the columns between the strips, ``centres`` the strips' centre
+    columns and ``left`` whether the clipped strip is the left one. Each pixel of the half
+    nearer the clipped strip, in each channel not saturated, gives the value the line through it
+    and the other strip's reaches at the clipped strip's centre; the median over each
+    row, then over the rows, is taken (the heap is a minority of a row or of the rows).
+    Per channel, between 1 and 3; None where fewer than a fifth of the rows (or 3) keep
+    enough such pixels to say.
+    """
+    xl, xr = centres
+    cols = np.arange(*between)
+    t = (cols - xl) / (xr - xl)        # 0 at the left strip's centre, 1 at the right's
+    near = t < 0.5 if left else t > 0.5
+    cols, t = cols[near], t[near]
+    f = 1.0 - t if left else t         # the clipped strip's share of the line there
+    rows = np.nonzero(flat)[0]
+    px = sm[rows][:, cols]
+    ok = px < SATURATED - 5.0          # (each channel clips on its own)
+    o = other[rows][:, None, :]
+    ratio = (px - o * (1.0 - f)[None, :, None]) / f[None, :, None] / np.maximum(o, 1.0)
+    enough = ok.sum(axis=1).min(axis=1) >= max(8, cols.size // 8)
+    if enough.sum() < max(3, 0.2 * rows.size):
+        return None
+    ratio = np.where(ok, ratio, np.nan)[enough]
+    return np.clip(np.median(np.nanmedian(ratio, axis=1), axis=0), 1.0, 3.0).astype(np.float32)
+
+
 def _strip_signal(img: np.ndarray, x0: int, x1: int) -> np.ndarray:
     """Mean colour of each row over columns ``x0:x1`` (rows x channels, float)."""
     s = np.ascontiguousarray(img[:, x0:x1])
@@ -546,10 +579,16 @@ def segment_scene(img: np.ndarray, edges: list[LevelEdge], level: float | LevelL
     nc = sm.shape[2]
     both = np.concatenate([sm, tex[..., None], sharp], axis=2)
     sig_l, sig_r = _strip_signal(both, a0, a1), _strip_signal(both, b0, b1)
-    # An overexposed strip is flat white: its rows' roughness is the other strip's.
-    for sig, other in ((sig_l, sig_r), (sig_r, sig_l)):
+    # An overexposed strip is flat white: its rows' roughness is the other strip's, and
+    # its colour is what the picture between the strips says it would have been.
+    for sig, other, near in ((sig_l, sig_r, True), (sig_r, sig_l, False)):
         flat = sig[:, :nc].min(axis=1) >= SATURATED
         sig[flat, nc] = np.maximum(sig[flat, nc], other[flat, nc])
+        if flat.any():
+            ratio = _unclipped_ratio(sm, flat, other[:, :nc], (a1, b0), (xl, xr), near)
+            if ratio is not None:
+                for part in (slice(0, nc), slice(nc + 1, 2 * nc + 1)):
+                    sig[flat, part] = np.maximum(sig[flat, part], ratio * other[flat, part])
     model = _model(sig_l, sig_r, xl, xr, h, w, lines)
     model, tex_model, sharp_model = model[..., :nc], model[..., nc], model[..., nc + 1:]
     tex_ratio = (tex + 0.3) / (tex_model + 0.3)
