@@ -121,9 +121,9 @@ def _unclipped_ratio(sm: np.ndarray, flat: np.ndarray, other: np.ndarray, betwee
     ``sm`` is the picture (H x W x channels), ``other`` the other strip's colour (rows x
     channels), ``between`` the columns between the strips, ``centres`` the strips' centre
     columns and ``left`` whether the clipped strip is the left one. Each pixel of the half
-    nearer the clipped strip, in each channel not saturated, gives the value the line through it
-    and the other strip's reaches at the clipped strip's centre; the median over each
-    row, then over the rows, is taken (the heap is a minority of a row or of the rows).
+    nearer the clipped strip, in each channel not saturated, gives the value that the line
+    through it and the other strip's reaches at the clipped strip's centre; the median over
+    each row, then over the rows, is taken (the heap is a minority of a row or of the rows).
     Per channel, between 1 and 3; None where fewer than a fifth of the rows (or 3) keep
     enough such pixels to say.
     """
@@ -581,14 +581,16 @@ def segment_scene(img: np.ndarray, edges: list[LevelEdge], level: float | LevelL
     sig_l, sig_r = _strip_signal(both, a0, a1), _strip_signal(both, b0, b1)
     # An overexposed strip is flat white: its rows' roughness is the other strip's, and
     # its colour is what the picture between the strips says it would have been.
-    for sig, other, near in ((sig_l, sig_r, True), (sig_r, sig_l, False)):
-        flat = sig[:, :nc].min(axis=1) >= SATURATED
+    flat_l, flat_r = (s[:, :nc].min(axis=1) >= SATURATED for s in (sig_l, sig_r))
+    for sig, other, flat, other_flat, is_left in ((sig_l, sig_r, flat_l, flat_r, True),
+                                                  (sig_r, sig_l, flat_r, flat_l, False)):
         sig[flat, nc] = np.maximum(sig[flat, nc], other[flat, nc])
-        if flat.any():
-            ratio = _unclipped_ratio(sm, flat, other[:, :nc], (a1, b0), (xl, xr), near)
+        rows = flat & ~other_flat  # (where both are white, neither says what the light is)
+        if rows.any():
+            ratio = _unclipped_ratio(sm, rows, other[:, :nc], (a1, b0), (xl, xr), is_left)
             if ratio is not None:
                 for part in (slice(0, nc), slice(nc + 1, 2 * nc + 1)):
-                    sig[flat, part] = np.maximum(sig[flat, part], ratio * other[flat, part])
+                    sig[rows, part] = np.maximum(sig[rows, part], ratio * other[rows, part])
     model = _model(sig_l, sig_r, xl, xr, h, w, lines)
     model, tex_model, sharp_model = model[..., :nc], model[..., nc], model[..., nc + 1:]
     tex_ratio = (tex + 0.3) / (tex_model + 0.3)
