@@ -35,8 +35,9 @@ are mapped with the picture); ``--perturb`` measures each picture changed as ano
 camera, framing or light would (``_perturbations``: its gray version, BT.601 luma, as a
 monochrome camera gives; cropped; resized; a gamma curve; darker; a lens's fall-off to the
 corners; a lamp's pool of light, 15 % brighter at the middle (``lamp``) or 20 % off to the
-right (``lamp-side``); a window's light from the left, overexposing the wall beside it; the
-camera turned by 4 deg about its axis), against the same truths; ``--ideal``
+right (``lamp-side``); a window's light from the left, overexposing the wall beside it; a warm
+white balance clipping the red alone (``warm``: red x1.25, blue x0.9); the camera turned by 4
+deg about its axis), against the same truths; ``--ideal``
 draws each scene's heap, grains and camera as drawn but black seeds on a white table before a
 light wall, with no shadow, lighting gradient, blur, noise or JPEG: what is left of the errors
 is the outline's own (its grains, the footprint's curve at the toes), the floor any reading
@@ -118,6 +119,13 @@ def _window_lit(img, near: float = 1.3, far: float = 0.75):
     return np.clip(img * ramp, 0, 255).astype(np.uint8)
 
 
+def _warm(img, red: float = 1.25, blue: float = 0.9):
+    """``img`` (BGR) under a warm white balance: red raised, clipping where it passes white
+    (a channel clipped alone, where ``window`` clips all three)."""
+    out = img.astype(np.float32) * np.array([blue, 1.0, red], np.float32)
+    return np.clip(out, 0, 255).astype(np.uint8)
+
+
 def _perturbations():
     """``--perturb``: what each picture (BGR) is changed by. The camera's roll changes by the
     turn ("rotate": -4 deg), nothing else of the truth."""
@@ -134,6 +142,7 @@ def _perturbations():
         "lamp": lambda im: _lit(im, 0.45, 0.4, 0.15),
         "lamp-side": lambda im: _lit(im, 0.75, 0.5, 0.2, 0.5),
         "window": _window_lit,
+        "warm": _warm,
         "rotate": _rotated,
     }
 
