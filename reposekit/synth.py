@@ -320,9 +320,10 @@ def synth_heap(*, megapixels: float = 1.0, aspect: float = 4 / 3, left_deg: floa
     n_proud = max(1, len(seeds) // 60)
     proud_idx = rng.choice(len(seeds), size=min(n_proud, len(seeds)), replace=False) \
         if seeds else []
+    proud = set(np.atleast_1d(proud_idx).tolist())
     grains_drawn = np.zeros((H, W), np.uint8)  # their coverage, for the outline's truth
     for k, (uu, vv) in enumerate(seeds):
-        lift = 0.9 * grain if k in set(np.atleast_1d(proud_idx).tolist()) else 0.0
+        lift = 0.9 * grain if k in proud else 0.0
         x, y = to_xy(uu, vv + lift)
         tone = heap_tone * rng.uniform(0.85, 1.15)
         shape = ((int(round(x * 16)), int(round(y * 16))),

@@ -368,7 +368,7 @@ def scene_photo(*, width: int = 640, aspect: float = 4 / 3, cone_deg: float = 32
         "width": W, "height": H, "grain_px": grain, "seed": seed, "box": box,
     }
     if box is not None:
-        truth[f"{box}_deg"] = truth[f"{box}_outline_deg"] = None
+        truth[f"{box}_deg"] = None
         truth["box_px"] = [list(map(float, to_img(x, w))) for x, w in (
             (x_in, -r0 * se), (x_out, 1.2 * h_cone * ce + r0 * se))]
     return Scene(image, jpeg, truth)
@@ -469,13 +469,12 @@ def turn_camera(scene: Scene, yaw_deg: float, focal: float = 0.9) -> Scene:
     level = tilt(mapped(centre), mapped(ahead))
     toes = [mapped(p) for p in t["toes_px"]]
     apex = mapped(t["apex_px"])
-    for side, now in (("left", lambda: level - tilt(toes[0], apex)),
-                      ("right", lambda: tilt(apex, toes[1]) - level)):
+    turned = {"left": level - tilt(toes[0], apex), "right": tilt(apex, toes[1]) - level}
+    for side, angle in turned.items():
         if t.get(f"{side}_deg") is not None:
             # The drawn outline keeps its small tilt from the tangent line (to first order).
-            drawn_tilt = t[f"{side}_outline_deg"] - t[f"{side}_deg"]
-            t[f"{side}_deg"] = now()
-            t[f"{side}_outline_deg"] = t[f"{side}_deg"] + drawn_tilt
+            t[f"{side}_outline_deg"] += angle - t[f"{side}_deg"]
+            t[f"{side}_deg"] = angle
     t.update(roll_deg=level, toes_px=toes, apex_px=apex,
              footprint_center_px=mapped(centre), yaw_deg=float(yaw_deg), focal=float(focal),
              table_back_px=[mapped(p) for p in t["table_back_px"]],
