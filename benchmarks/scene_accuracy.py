@@ -28,7 +28,8 @@ Usage::
     python benchmarks/scene_accuracy.py --kind bench --tube alternate  # the cylinder beside
 
 ``--noise`` and ``--jpeg-quality`` (0: no JPEG) override what each scene drew, ``--loose n``
-strews n seeds on the table around each heap, ``--tube`` stands the lifted cylinder beside it
+strews n seeds on the table around each heap, ``--tiles f`` puts a tiled wall behind it
+(tiles ``f`` of the width across), ``--tube`` stands the lifted cylinder beside it
 (on the side named, or alternately), ``--yaw deg`` turns the camera about the
 vertical (:func:`reposekit.synth_scenes.turn_camera`: the table's edges converge; the truths
 are mapped with the picture); ``--perturb`` measures each picture changed as another
@@ -277,11 +278,13 @@ def main(argv=None) -> int:
     p.add_argument("--yaw", type=float, default=0.0,
                    help="the camera turned this many deg about the vertical (the table's "
                         "edges converge; synth_scenes.turn_camera)")
+    p.add_argument("--tiles", type=float, default=None,
+                   help="a tiled wall behind each heap, tiles this share of the width across")
     p.add_argument("--jobs", type=int, default=2)
     args = p.parse_args(argv)
     bench_only = [name for name, given in (
         ("--ideal", args.ideal), ("--box", args.box), ("--loose", args.loose is not None),
-        ("--tube", args.tube), ("--yaw", args.yaw)) if given]
+        ("--tube", args.tube), ("--yaw", args.yaw), ("--tiles", args.tiles)) if given]
     if args.kind == "side" and bench_only:
         p.error(f"{', '.join(bench_only)}: options of bench scenes, not for --kind side")
 
@@ -298,6 +301,8 @@ def main(argv=None) -> int:
         override["tube"] = args.tube
     if args.loose is not None:
         override["loose_seeds"] = args.loose
+    if args.tiles:
+        override.update(wall="tiles", tile_frac=args.tiles)
     if args.ideal:
         override.update(IDEAL)
     limits = LIFTED if args.lift_gates else None

@@ -94,6 +94,23 @@ def _sample(field_, x, y):
                      cv2.INTER_LINEAR, borderMode=cv2.BORDER_REFLECT_101)
 
 
+def _tiles(x, w, size, ce, rng, grout=0.72, spread=0.03):
+    """Brightness of a tiled wall (1 on a tile's mean) at scene coordinates ``x`` (along
+    the table) and ``w`` (up from the wall's foot): square tiles ``size`` pixels across,
+    ``ce`` (the cosine of the camera's elevation) foreshortening their height, each
+    ``spread`` brighter or darker than the next, between grout lines ``grout`` as bright
+    and 4 % of a tile wide (at least 1.2 px; their coverage of each pixel drawn)."""
+    u, v = x / size, w / (size * ce)
+    width = max(1.2, 0.04 * size)
+    cover = np.maximum(*(np.clip(width / 2 + 0.5 - np.abs(t - np.round(t)) * d, 0.0, 1.0)
+                         for t, d in ((u, size), (v, size * ce))))
+    iu, iv = np.floor(u).astype(np.int64), np.floor(v).astype(np.int64)
+    n = 4096
+    shade = 1.0 + spread * rng.standard_normal(n).astype(np.float32)
+    tile = shade[(iu * 7919 + iv * 104729) % n]
+    return tile * (1.0 - cover) + grout * cover
+
+
 def _in_hull(x, w, ax, aw, a, b):
     """Inside the convex hull of the point (ax, aw) and the ellipse (a, b) at the origin."""
     inside = (x / a) ** 2 + (w / b) ** 2 <= 1.0
@@ -113,7 +130,8 @@ def scene_photo(*, width: int = 640, aspect: float = 4 / 3, cone_deg: float = 32
                 roll_deg: float = 0.0, heap_x_frac: float = 0.0, table: str = "oak",
                 seeds: str = "pepper", seed_gain: float = 1.0, below: str = "dark cloth",
                 front_depth: float = 1.6, back_depth: float = 2.5, face_frac: float = 0.06,
-                horizon_frac: float = 0.62, wall_tone: float = 215.0,
+                horizon_frac: float = 0.62, wall_tone: float = 215.0, wall: str = "paint",
+                tile_frac: float = 0.05,
                 light_side: str = "left", light_gradient: float = 0.25,
                 shadow: bool = True, shadow_elev_deg: float = 35.0,
                 shadow_az_deg: float = 0.0, shadow_dark: float = 0.4,
@@ -141,6 +159,8 @@ def scene_photo(*, width: int = 640, aspect: float = 4 / 3, cone_deg: float = 32
     face_frac : height of the table's front face (fraction of the image height).
     horizon_frac : image row (fraction of the height) of the heap's footprint centre.
     wall_tone : gray level of the wall.
+    wall, tile_frac : ``"paint"`` (faintly blotchy) or ``"tiles"``: square tiles
+        ``tile_frac`` of the width across, between darker grout lines.
     light_side : where the lamp stands (``"left"``: shadow to the right).
     light_gradient : brightness falling off across the scene away from the lamp.
     shadow : draw the heap's cast shadow on the table.
@@ -167,6 +187,9 @@ def scene_photo(*, width: int = 640, aspect: float = 4 / 3, cone_deg: float = 32
         None).
     seed : int
     """
+    if wall not in ("paint", "tiles"):
+        raise ValueError(f"wall must be 'paint' or 'tiles', not {wall!r}")
+    wall_kind = wall
     if tube not in (None, "left", "right"):
         raise ValueError(f"tube must be None, 'left' or 'right', not {tube!r}")
     if box not in (None, "left", "right"):
@@ -219,6 +242,8 @@ def scene_photo(*, width: int = 640, aspect: float = 4 / 3, cone_deg: float = 32
     side = -1.0 if light_side == "left" else 1.0
     light = 1.0 - light_gradient * (0.5 + side * (x / W))  # brighter near the lamp
     wall = wall_tone * (1 + 0.02 * _sample(tex, x * 0.3, w * 0.3)) * light
+    if wall_kind == "tiles":
+        wall = wall * _tiles(x, w - w_back, tile_frac * W, ce, np.random.default_rng([seed, 7]))
     img = wall[..., None] * np.array([0.97, 1.0, 1.03], np.float32)
 
     # Table top: in table coordinates X = x, Y = w / sin e (depth); wood grain runs along X.

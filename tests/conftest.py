@@ -180,6 +180,26 @@ def hide_hue(monkeypatch):
 
 
 @pytest.fixture
+def read_bands_as_before(monkeypatch):
+    """A call that makes ``measure`` read a bench scene's bands, for the rest of the test, as
+    it did before the margins' own pattern raised the evidence needed
+    (:func:`reposekit.imaging.scene._pattern_floor`) and before the light's field was
+    fitted from a 1.5 % departure (4 % then): the outlines some gates' tests were found on,
+    read as they were (read now, their flanks are traced)."""
+    import functools
+
+    from reposekit.imaging import scene
+
+    def read_so():
+        monkeypatch.setattr(scene, "_illumination_gain",
+                            functools.partial(scene._illumination_gain, min_gain=0.04))
+        monkeypatch.setattr(scene, "_pattern_floor",
+                            lambda evidence, *args, **kwargs: np.ones_like(evidence))
+
+    return read_so
+
+
+@pytest.fixture
 def hue_blind(hide_hue):
     """The whole test reads bench scenes without their hue (:func:`hide_hue`). The scene
     gates' tests were found on outlines so read, where a heap of the table's gray could

@@ -186,20 +186,21 @@ def test_a_heap_of_the_tables_colour_and_hue_is_refused_for_that_reason(hue_blin
     assert not m.ok
     assert "the left flank's outline could not be traced cleanly" in m.error
     assert ("the right flank's outline differs from the table and wall by its texture alone "
-            "along 78%") in m.error
-    # Lifting the gates shows why the left one was refused: it would be off.
+            "along 67%") in m.error
+    # Lifting the gates shows why the left one was refused: it would be off (by 0.57 deg;
+    # 1.1 deg before the light's field was fitted from 1.5 %, not 4 %).
     lifted = measure(sc.image[:, :, ::-1], limits={"max_scene_rel_rms": 1.0,
                                                    "max_scene_se_deg": 9.0,
                                                    "max_scene_weak_edge": 1.0,
                                                    "max_scene_texture_only": 1.0})
     assert lifted.ok, lifted.error
-    assert abs(lifted.left_deg - sc.truth["left_deg"]) > 1.0
+    assert abs(lifted.left_deg - sc.truth["left_deg"]) > 0.5
     # The right one happens to be traced within 0.1 deg: what that gate costs.
     assert abs(lifted.right_deg - sc.truth["right_deg"]) < 0.1
 
 
 @pytest.mark.parametrize("seed, side, share, off",
-                         [(2053, "left", 78, 1.4), (4210, "left", 78, 1.0)])
+                         [(2053, "left", 79, 1.4), (4210, "left", 78, 1.0)])
 def test_a_flank_told_by_its_texture_alone_is_refused(assert_flank_refused, seed, side, share,
                                                       off):
     # Lentil on oak (seeds 2053 and 4210, outside the test set), read with their hue: along
@@ -268,18 +269,27 @@ def test_an_outline_mostly_faint_or_left_out_is_refused(assert_flank_refused, hu
     assert abs(lifted.left_deg - sc.truth["left_deg"]) > 1.0
 
 
-def test_a_threshold_reading_where_the_bands_hid_the_heap_must_be_as_certain(hide_hue):
+def test_a_threshold_reading_where_the_bands_hid_the_heap_must_be_as_certain(
+        hide_hue, read_bands_as_before):
     # Mung on a green mat, 15 deg above it (seed 5115, an unseen draw). Read with its hue,
-    # the heap's left flank is traced on the table (the right one, lost near the apex, is
-    # refused).
+    # the heap's flanks are traced on the table (the right one was lost near the apex and
+    # refused until the light's field was fitted from a 1.5 % departure, not 4 %: both are
+    # now within 0.02 deg).
     sc = scene_photo(**random_scene(5115, "bench"))
     m = measure(sc.image[:, :, ::-1])
-    assert m.ok and m.mode == "left" and abs(m.left_deg - sc.truth["left_deg"]) < 0.3
-    # Without it the heap is not told from the mat, and the gray threshold found only its
-    # top, above the table's back edge, standing on that edge. Its flanks' standard errors
-    # are 0.75 and 0.77 deg (a heap read on the table must be within 0.4); reported, they
-    # were 2.2 and 2.9 deg off with ok: true.
+    assert m.ok and m.mode == "both"
+    assert all(abs(getattr(m, f"{s}_deg") - sc.truth[f"{s}_deg"]) < 0.3
+               for s in ("left", "right"))
+    # Without it, and with the bands read as before (no pattern floor, the light's field
+    # fitted from 4 %), the heap is not told from the mat, and the gray threshold found only
+    # its top, above the table's back edge, standing on that edge. Its flanks' standard
+    # errors are 0.75 and 0.77 deg (a heap read on the table must be within 0.4); reported,
+    # they were 2.2 and 2.9 deg off with ok: true. (Read now, it is told: both within 0.06.)
     hide_hue()
+    m = measure(sc.image[:, :, ::-1])
+    assert m.ok and all(abs(getattr(m, f"{s}_deg") - sc.truth[f"{s}_deg"]) < 0.3
+                        for s in ("left", "right"))
+    read_bands_as_before()
     m = measure(sc.image[:, :, ::-1])
     assert not m.ok
     assert "read by the gray threshold where the heap could not be told" in m.error
@@ -389,13 +399,16 @@ def test_no_angle_two_degrees_off_with_ok_true(results):
 
 
 def test_a_line_resting_on_half_its_flank_is_refused(measure_scenes, assert_flank_refused,
-                                                     hue_blind):
+                                                     hue_blind, read_bands_as_before):
     # Shadow seed 27 with 1 gray level of sensor noise (the set draws 1.5-5): the lower
     # half of its left flank's outline runs off the line and is left out, and the line on
     # the upper half alone came out 2.67 deg off with ok: true. Such a line measures half
     # a flank: the scene reading refuses it and says so, and nothing is reported 2 deg off.
-    # (Its angle is also uncertain by 0.67 deg, which refuses it first since that gate's
+    # (Its bands read as before, see the fixture: now its lower half is traced, 1.3 deg off
+    # at a standard error of 0.84. Its angle is also uncertain by 0.67 deg, which
+    # refuses it first since that gate's
     # limit is 0.4: lifted here to see this one.)
+    read_bands_as_before()
     ((t, m),) = measure_scenes("shadow", [27], noise=1.0)
     assert_flank_refused(m, "left", "its angle is uncertain by 0.67 deg", t)
     sc = scene_photo(**{**random_scene(27, "shadow"), "noise": 1.0})
@@ -468,17 +481,19 @@ def test_the_top_and_the_bottom_of_a_face_are_not_paired_across_the_picture(meas
     assert rolls and all(abs(r - t["roll_deg"]) < 0.2 for r in rolls), rolls
 
 
-def test_a_flank_bent_by_an_outline_lost_on_part_of_it_is_refused(measure_scenes,
-                                                                  assert_flank_refused,
-                                                                  hue_blind):
+def test_a_flank_bent_by_an_outline_lost_on_part_of_it_is_refused(
+        measure_scenes, assert_flank_refused, hue_blind, read_bands_as_before):
     # Bench seeds 1236 and 2112 (unseen draws): part of a flank's outline is traced on the
     # table beside it, so its halves differ by 13-19 deg, and the line through the whole is
     # 2.6-10 deg off (read earlier, seeds 1240 and 2112 came out 2.2-2.5 deg off with ok:
     # true, a warning saying curved). Each is refused by other gates first (its rms, its
-    # upper half left out): those are lifted here to see this one.
+    # upper half left out): those are lifted here to see this one. (Their bands read as
+    # before, see the fixture: now 2112's right flank bends by 2.9 deg only, and is refused
+    # by its standard error, 0.42 deg.)
     others = {"max_scene_rel_rms": 1.0, "max_scene_se_deg": 9.0, "max_scene_weak_edge": 1.0,
               "min_scene_half_fitted": 0.0, "min_scene_upper_fitted": 0.0,
               "max_scene_lone_se_deg": 99.0, "max_scene_texture_only": 1.0}
+    read_bands_as_before()
     for (t, m), seed, side in zip(measure_scenes("bench", [1236, 2112]), (1236, 2112),
                                   ("left", "right"), strict=True):
         assert getattr(m, f"{side}_deg") is None, seed

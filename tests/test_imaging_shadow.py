@@ -248,6 +248,19 @@ def test_a_gray_picture_of_a_scene_is_read_as_a_heap_on_the_table():
                 assert abs(getattr(m, f"{side}_deg") - sc.truth[f"{side}_deg"]) < 0.6, seed
 
 
+def _read_within(pictures, bound: float = 0.7) -> list:
+    """Measure each ``(image, truth)`` (image BGR) of ``pictures``; every flank reported must
+    be within ``bound`` deg of its truth. Returns the measurements."""
+    out = []
+    for img, truth in pictures:
+        m = measure(np.ascontiguousarray(img[:, :, ::-1]))
+        for side in ("left", "right"):
+            if m.ok and getattr(m, f"{side}_deg") is not None:
+                assert abs(getattr(m, f"{side}_deg") - truth[f"{side}_deg"]) < bound, side
+        out.append(m)
+    return out
+
+
 @pytest.mark.parametrize("light, at_least", [("vignette", 11), ("lamp", 11),
                                              ("lamp-side", 11), ("window", 11)])
 def test_uneven_light_does_not_make_the_whole_middle_a_heap(load_benchmark, light, at_least):
@@ -264,16 +277,85 @@ def test_uneven_light_does_not_make_the_whole_middle_a_heap(load_benchmark, ligh
     # rows reaches there (it was carried as white, darker than the wall beyond it): the
     # window's 44 became 55 (of these 12: 8, now 11).
     lit = load_benchmark("scene_accuracy")._perturbations()[light]
-    measured = 0
-    for seed in range(12):
-        sc = scene_photo(**random_scene(seed, "shadow"))
-        m = measure(lit(sc.image)[:, :, ::-1])
-        if m.ok:
-            measured += 1
-            for side in ("left", "right"):
-                if getattr(m, f"{side}_deg") is not None:
-                    assert abs(getattr(m, f"{side}_deg") - sc.truth[f"{side}_deg"]) < 0.7
-    assert measured >= at_least
+    scenes = [scene_photo(**random_scene(seed, "shadow")) for seed in range(12)]
+    ms = _read_within((lit(sc.image), sc.truth) for sc in scenes)
+    assert sum(m.ok for m in ms) >= at_least
+
+
+def test_a_faint_fall_off_on_a_smooth_wall_is_light_not_heap(load_benchmark):
+    # A lens darkening the corners by 8 % departs from the margins' straight line by under
+    # the 4 % the light's field was fitted from, yet on a smooth wall that is more than the
+    # evidence's unit: 10 of shadow scenes 0-11 were measured; the field is now fitted from
+    # 1.5 %: all 12.
+    vignetted = load_benchmark("scene_accuracy")._vignetted
+    scenes = [scene_photo(**random_scene(seed, "shadow")) for seed in range(12)]
+    assert all(m.ok for m in _read_within((vignetted(sc.image, 0.08), sc.truth)
+                                          for sc in scenes))
+
+
+def test_a_tiled_wall_is_a_pattern_of_the_bands_not_the_heap():
+    # Tiles 4-7 % of the width across, each up to 3 % brighter or darker than the next,
+    # between darker grout lines: the model carries each row's mean colour from the margins,
+    # and the grout and the tiles departed from it ("the heap touches the top image border":
+    # 1 of shadow scenes 0-11 measured). The margins show the same departures; the heap must
+    # stand out more than they do there: all 12.
+    scenes = [scene_photo(**{**random_scene(seed, "shadow"), "wall": "tiles",
+                             "tile_frac": 0.04 + 0.015 * (seed % 3)}) for seed in range(12)]
+    assert all(m.ok for m in _read_within((sc.image, sc.truth) for sc in scenes))
+
+
+def test_a_heap_framed_wide_is_read_in_narrower_margin_strips():
+    # Footprints reaching to 11 % of the width from either side, into the strips the bands
+    # are read in (2-12 %): "the heap reaches into the picture's margins" for 10 of shadow
+    # scenes 0-11. The bands are then read in strips at 1-6 %, and it is said: all 12.
+    scenes = [scene_photo(**{**random_scene(seed, "shadow"), "radius_frac": 0.39,
+                             "heap_x_frac": 0.0}) for seed in range(12)]
+    ms = _read_within((sc.image, sc.truth) for sc in scenes)
+    assert all(m.ok for m in ms)
+    assert sum(any("narrower strips" in w for w in m.warnings) for m in ms) >= 10
+
+
+def test_the_pattern_floor_is_the_margins_pattern_and_not_a_toe_in_one_margin():
+    # Evidence of a plain background (noise under 1): the floor is 1 everywhere. Vertical
+    # stripes of evidence 3 across the top half (grout, in both margins and between): the
+    # floor there is raised above 3, and below stays 1. A blob of evidence 5 in the inner
+    # half of the left margin only (a heap's toe reaching into it): the floor stays 1 there.
+    from reposekit.imaging.scene import STRIP, LevelLines, _pattern_floor
+
+    h, w = 200, 400
+    rng = np.random.default_rng(0)
+    ev = rng.uniform(0.0, 0.8, (h, w)).astype(np.float32)
+    (a0, a1), (b0, b1) = ((int(a * w), int(b * w)) for a, b in STRIP)
+    xl, xr = (a0 + a1) / 2, (b0 + b1) / 2
+    args = ((a0, a1), (b0, b1), xl, xr, LevelLines(xl, 0.0), 2.0)
+    assert np.all(_pattern_floor(ev, *args) == 1.0)
+    tiled = ev.copy()
+    tiled[:100, ::10] = 3.0
+    floor = _pattern_floor(tiled, *args)
+    assert floor[:90].min() > 3.0 and np.all(floor[110:] == 1.0)
+    toe = ev.copy()
+    toe[150:190, (a0 + a1) // 2:a1 + 20] = 5.0
+    assert np.all(_pattern_floor(toe, *args) == 1.0)
+
+
+def test_a_channel_the_model_has_clipped_is_left_out_of_the_shadows_ratio():
+    # A pale table under a warm white balance: the model's red is at white (the true red
+    # above it). A shadow darkening the table by 0.7 in every channel keeps red at 0.82 of
+    # the clipped level: read over all three channels, its ratio departs from gray by 0.11
+    # (the shadow was taken for the heap and a flank put 2.7 deg off with ok: true); with
+    # the clipped channel left out, by under 0.01. A pixel darker in red than the others'
+    # ratio is no shadow (its red is below what any level over white would give).
+    from reposekit.imaging.scene import _gray_ratio
+
+    model = np.array([[[100.0, 200.0, 255.0]]], np.float32)
+    shadow = np.array([[[70.0, 140.0, 210.0]]], np.float32)   # 0.7 x (100, 200, 300)
+    k, chroma = _gray_ratio(shadow, model)
+    assert abs(k[0, 0] - 0.70) < 0.01 and chroma[0, 0] < 0.01
+    heap = np.array([[[70.0, 140.0, 150.0]]], np.float32)
+    assert _gray_ratio(heap, model)[1][0, 0] > 0.1
+    # (no clipped channel: as before, the mean of the three)
+    k, chroma = _gray_ratio(shadow, np.array([[[100.0, 200.0, 300.0]]], np.float32))
+    assert abs(k[0, 0] - 0.70) < 0.01 and chroma[0, 0] < 0.01
 
 
 def test_the_lights_field_is_recovered_under_a_heap_and_not_invented():

@@ -25,6 +25,7 @@ from .perspective import parse_points, rectify
 from .quality import DEFAULT_LIMITS, MeasureError, check_flank, check_image, check_region
 from .scene import (
     MIN_COLOUR_STEP,
+    NARROW_STRIP,
     STRIP,
     edge_step,
     level_edges,
@@ -34,6 +35,11 @@ from .scene import (
 )
 
 __all__ = ["measure", "measure_image", "validate_options", "DEFAULTS", "FIT_RANGE"]
+
+#: Why a bench scene's reading fails where the heap (or its shadow) reaches into the
+#: margin strips (:func:`_try_scene` then reads the bands in narrower strips).
+INTO_MARGINS = ("the heap reaches into the picture's margins, where the bands beside it are "
+                "read: it cannot be told from them there")
 
 #: The flank heights fitted by default (``fit_range="auto"``), by how the toe was found.
 #: Where the toe is where the contour meets the base line, the lowest fifth is left out
@@ -395,30 +401,45 @@ def _try_scene(m: Measurement, color, edges, lines, o, limits, px, x_off, y_off)
     Returns ``(reading, error)``: the scene reading (None if the heap was not found) and
     the reason it failed (None when ``m`` was filled).
     """
-    classes = segment_scene(color, edges, lines)
-
-    def masks():
+    first = None
+    # Where the heap or its shadow reaches into the margin strips, the bands are read again
+    # in narrower strips nearer the picture's sides.
+    for strip in (STRIP, NARROW_STRIP):
+        if strip is NARROW_STRIP:
+            # (the table's edges read there too: the heap's toe in the wider strips moves
+            # the steps seen in them)
+            narrow_lines, narrow_edges = level_lines(
+                level_edges(color, limits["max_roll_deg"], strip))
+            if len(narrow_edges) < len(edges):
+                break  # (not the same bands)
+            lines, edges = narrow_lines, narrow_edges
+        classes = segment_scene(color, edges, lines, strip=strip)
         # The heap with whatever the cleaning joined to it; where that cannot be read and
         # the heap's mask had parts apart (an object standing beside the heap, its gap
         # closed by the cleaning), the largest part alone.
-        yield classes.heap
+        masks = [classes.heap]
         alone = _largest_part(classes.heap)
         if alone is not None:
-            yield alone
-
-    first = None
-    for mask in masks():
-        trial = _unread(m)
-        reading = None
-        try:
-            reading = _read_scene(color, edges, lines, o, limits, px, classes, mask)
-            trial.warnings += reading.warnings
-            _finish(trial, reading, o, limits, px, x_off, y_off)
-        except (MeasureError, BaseError, FlankError) as exc:
-            first = first or (reading, str(exc))
-            continue
-        m.__dict__.update(trial.__dict__)
-        return reading, None
+            masks.append(alone)
+        for mask in masks:
+            trial = _unread(m)
+            reading = None
+            try:
+                reading = _read_scene(color, edges, lines, o, limits, px, classes, mask)
+                if strip is NARROW_STRIP:
+                    reading.warnings.append(
+                        "the heap or its shadow reaches into the margin strips where the bands "
+                        "beside it are read (the outer 2-12 % of the width on each side): they "
+                        "were read in narrower strips nearer the picture's sides (1-6 %)")
+                trial.warnings += reading.warnings
+                _finish(trial, reading, o, limits, px, x_off, y_off)
+            except (MeasureError, BaseError, FlankError) as exc:
+                first = first or (reading, str(exc))
+                continue
+            m.__dict__.update(trial.__dict__)
+            return reading, None
+        if first[1] != INTO_MARGINS:
+            break
     return first
 
 
@@ -685,9 +706,9 @@ def _read_scene(color, edges, lines, o, limits, px, classes, mask: np.ndarray
         warnings.append("something standing apart from the heap on the table, joined to it "
                         "by the mask's cleaning, was left out: the heap is read alone")
     w = color.shape[1]
-    if region.bbox[0] <= int(STRIP[0][1] * w) + 1 or region.bbox[2] >= int(STRIP[1][0] * w) - 2:
-        raise MeasureError("the heap reaches into the picture's margins, where the bands "
-                           "beside it are read: it cannot be told from them there")
+    strip = classes.strip
+    if region.bbox[0] <= int(strip[0][1] * w) + 1 or region.bbox[2] >= int(strip[1][0] * w) - 2:
+        raise MeasureError(INTO_MARGINS)
     # A provisional base along the level edges through the ends of the upper contour
     # (where the heap's outline meets the table at its sides).
     x, y = upper_profile(region.mask)

@@ -16,8 +16,9 @@ at the left and right margins, each band is seen undisturbed. Two things follow:
   colour and texture: its colour ratios to the prediction are equal in all three
   channels), so it is told apart and cut away.
 
-The margins must show the bands undisturbed (the heap and its shadow do not reach
-the outer 12 % of the width on both sides).
+The margins must show the bands undisturbed: the heap and its shadow do not reach
+the outer 12 % of the width on both sides (:data:`STRIP`), or, read again in narrower
+strips, the outer 6 % (:data:`NARROW_STRIP`).
 """
 
 from __future__ import annotations
@@ -29,10 +30,14 @@ import numpy as np
 
 __all__ = ["LevelEdge", "LevelLines", "level_edges", "level_roll", "level_lines",
            "SceneClasses", "segment_scene",
-           "refine_profile", "edge_step", "STRIP", "MIN_COLOUR_STEP"]
+           "refine_profile", "edge_step", "STRIP", "NARROW_STRIP", "MIN_COLOUR_STEP"]
 
 #: Margin strips (fractions of the width) where the bands are read undisturbed.
 STRIP = ((0.02, 0.12), (0.88, 0.98))
+
+#: Narrower strips nearer the picture's sides, where the heap or its shadow reaches into
+#: :data:`STRIP` (a heap framed wide, a lamp low beside it).
+NARROW_STRIP = ((0.01, 0.06), (0.94, 0.99))
 
 #: Least unit of the chromaticity distance in the contour's evidence (the margins' own
 #: scatter of it is added): on a gray table, whose chromaticity hardly scatters, a faint
@@ -48,12 +53,19 @@ MIN_COLOUR_STEP = 4.0
 _GAP = 2
 
 #: Least departure of the light from the margins' straight line (a share of the
-#: brightness) that :func:`_illumination_gain` corrects, and the most: 419 of 420 generated
-#: scenes without uneven light stay under 3.3 %, a lens's fall-off of 30 % to the corners
-#: gives up to 17 %, a lamp's pool twice as bright at its centre as far from it 26 %; photos
-#: of a deposit filling the margins (which the band model does not describe) 34-52 %, the
-#: field taking in the heap.
-GAIN_MIN, GAIN_MAX = 0.04, 0.3
+#: brightness) that :func:`_illumination_gain` corrects, and the most. A lens's fall-off
+#: of 8 % to the corners departs by about 3 %, which on a smooth wall (a gray level or two
+#: of noise) is more than the evidence's unit, so the least is 1.5 % (it was 4 %: 419 of
+#: 420 generated scenes without uneven light stay under 3.3 %, and their figures hardly
+#: move when corrected); a fall-off of 30 % gives up to 17 %, a lamp's pool twice as
+#: bright at its centre as far from it 26 %; photos of a deposit filling the margins
+#: (which the band model does not describe) 34-52 %, the field taking in the heap.
+GAIN_MIN, GAIN_MAX = 0.015, 0.3
+
+#: Share of a margin strip's pixels, row by row, whose departure from the model the
+#: background shows by itself (:func:`_pattern_floor`), and how much more a pixel between
+#: the strips must depart to differ from the bands.
+PATTERN_SHARE, PATTERN_RAISE = 0.05, 1.25
 
 #: Gray level (of 255) from which a pixel, in every channel, counts as overexposed.
 SATURATED = 245.0
@@ -237,16 +249,18 @@ def _repeats(p, q) -> bool:
                 and np.linalg.norm(p[6] - q[6]) < 0.3 * size)
 
 
-def level_edges(img: np.ndarray, max_roll_deg: float = 10.0) -> list[LevelEdge]:
+def level_edges(img: np.ndarray, max_roll_deg: float = 10.0, strip: tuple = STRIP
+                ) -> list[LevelEdge]:
     """Band boundaries that cross both margin strips straight, at a plausible tilt.
 
     ``img`` is the working image (gray or BGR). A colour step in the left strip is
     paired with a step of the same colours in the right strip; each must be
     straight across its strip and tilted there as the line joining them (a grain,
-    a heap's flank or a shadow's edge is not). Returned top to bottom.
+    a heap's flank or a shadow's edge is not). ``strip``: the margin strips (fractions of
+    the width). Returned top to bottom.
     """
     h, w = img.shape[:2]
-    xs = [(int(a * w), max(int(a * w) + 3, int(b * w))) for a, b in STRIP]
+    xs = [(int(a * w), max(int(a * w) + 3, int(b * w))) for a, b in strip]
     sig0 = _strip_signal(img, *xs[0])
     noise = float(np.median(np.linalg.norm(np.diff(sig0, axis=0), axis=1))) + 0.5
     min_step = max(6.0, 4.0 * noise)
@@ -397,6 +411,8 @@ class SceneClasses:
     background: np.ndarray | None = field(default=None, repr=False)
     #: ``evidence`` without the roughness: how far the colour and hue alone differ.
     colour_evidence: np.ndarray | None = field(default=None, repr=False)
+    #: The margin strips the bands were read in (fractions of the width).
+    strip: tuple = STRIP
 
 
 def _model(sig_l, sig_r, xl, xr, h, w, lines: LevelLines):
@@ -444,12 +460,26 @@ def _roughness(gray: np.ndarray, sigma: float) -> np.ndarray:
 def _gray_ratio(img: np.ndarray, model: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Each pixel's ratio to the model (the mean over the channels, both offset by 1), and
     how far its channels' ratios depart from that mean at most (0 for one channel): near 0
-    where only the light differs (a shadow, a lamp), not the colour."""
+    where only the light differs (a shadow, a lamp), not the colour.
+
+    A channel the model has at white (:data:`SATURATED`: a warm white balance clips the
+    red of a pale table) stands for a level the picture cannot show, at or above it: a
+    shadow there is darker by the other channels' ratio or less, so that channel is left
+    out of the mean and counts as departing only where it is darker than that ratio.
+    """
     ratio = (img + 1.0) / (model + 1.0)
     k = ratio.mean(axis=2)
     if img.shape[2] == 1:
         return k, np.zeros(k.shape, np.float32)
-    return k, np.abs(ratio / k[..., None] - 1.0).max(axis=2)
+    clipped = model >= SATURATED
+    if not clipped.any():
+        return k, np.abs(ratio / k[..., None] - 1.0).max(axis=2)
+    seen = (~clipped).sum(axis=2)
+    some = seen > 0  # (where every channel is clipped, all are taken as they are)
+    k = np.where(some, np.where(clipped, 0.0, ratio).sum(axis=2) / np.maximum(seen, 1), k)
+    dep = ratio / k[..., None] - 1.0
+    dep = np.where(clipped & some[..., None], np.minimum(dep, 0.0), dep)
+    return k.astype(np.float32), np.abs(dep).max(axis=2).astype(np.float32)
 
 
 def _illumination_gain(sm: np.ndarray, model: np.ndarray, tex_ratio: np.ndarray, left, right,
@@ -533,6 +563,36 @@ def _illumination_gain(sm: np.ndarray, model: np.ndarray, tex_ratio: np.ndarray,
     return gain if min_gain < departs <= GAIN_MAX else None
 
 
+def _pattern_floor(evidence: np.ndarray, left, right, xl: float, xr: float,
+                   lines: LevelLines, g: float, share: float = PATTERN_SHARE) -> np.ndarray:
+    """Least evidence (H x W) for a pixel to differ from the bands: 1, or more in rows
+    whose background departs from the model by itself (the grout and the tiles of a tiled
+    wall, the lines of a printed mat: the model carries a row's mean colour, and such a
+    pattern is not one colour along the row).
+
+    The margin strips show what the background does: in each row of each strip, the
+    evidence that a ``share`` of its pixels reach, at its most over a grain of rows, and
+    carried along the level lines like the model, raised by :data:`PATTERN_RAISE`. A
+    pattern fills the strip; so the strip's outer half must show it too (the heap's toe,
+    or its shadow, reaching into the strip from the picture's middle is no pattern, and
+    must still be seen there).
+    """
+    h, w = evidence.shape
+    k = 2 * max(1, int(round(g))) + 1
+
+    def reached(cols):  # (each row's value at that rank: a partition, ten times a quantile's speed)
+        part = evidence[:, cols]
+        rank = int((1.0 - share) * (part.shape[1] - 1))
+        return np.partition(part, rank, axis=1)[:, rank]
+
+    ends = []
+    for (a, b), outer in ((left, slice(left[0], sum(left) // 2)),
+                          (right, slice(sum(right) // 2, right[1]))):
+        q = np.minimum(reached(slice(a, b)), reached(outer))
+        ends.append(cv2.dilate(q.astype(np.float32)[:, None], np.ones((k, 1), np.uint8))[:, :1])
+    return np.maximum(1.0, PATTERN_RAISE * _model(ends[0], ends[1], xl, xr, h, w, lines)[..., 0])
+
+
 def _blown(img: np.ndarray, model: np.ndarray, level: float = SATURATED) -> np.ndarray:
     """Pixels saturated in every channel and brighter than the model: overexposed
     background, whatever the model says it should be."""
@@ -546,7 +606,7 @@ def _blown(img: np.ndarray, model: np.ndarray, level: float = SATURATED) -> np.n
 
 
 def segment_scene(img: np.ndarray, edges: list[LevelEdge], level: float | LevelLines,
-                  grain_px: float | None = None) -> SceneClasses:
+                  grain_px: float | None = None, strip: tuple = STRIP) -> SceneClasses:
     """Heap and shadow masks of a bench scene (see the module notes).
 
     A pixel belongs to the heap when its colour or its texture (the local change of
@@ -562,6 +622,8 @@ def segment_scene(img: np.ndarray, edges: list[LevelEdge], level: float | LevelL
     level : the level direction: a roll (deg), or the level lines of :func:`level_lines`
         (converging where the camera is turned about the vertical).
     grain_px : smoothing scale (default 0.4 % of the diagonal, about a seed).
+    strip : the margin strips the bands are read in (:data:`STRIP`, or
+        :data:`NARROW_STRIP` where the heap reaches into those).
     """
     h, w = img.shape[:2]
     g = grain_px or max(1.0, 4e-3 * float(np.hypot(h, w)))
@@ -569,7 +631,7 @@ def segment_scene(img: np.ndarray, edges: list[LevelEdge], level: float | LevelL
     sm = cv2.GaussianBlur(f32, (0, 0), g).reshape(h, w, -1)
     gray = f32.mean(axis=2)
     tex = _roughness(gray, g)
-    (a0, a1), (b0, b1) = ((int(a * w), max(int(a * w) + 1, int(b * w))) for a, b in STRIP)
+    (a0, a1), (b0, b1) = ((int(a * w), max(int(a * w) + 1, int(b * w))) for a, b in strip)
     xl, xr = (a0 + a1) / 2, (b0 + b1) / 2
     lines = level if isinstance(level, LevelLines) else LevelLines(
         xl, float(np.tan(np.radians(level))))
@@ -612,7 +674,7 @@ def segment_scene(img: np.ndarray, edges: list[LevelEdge], level: float | LevelL
     # seeds close to the table in colour still differ in texture.
     rough = np.log2(np.maximum(tex_ratio, 1.0))
     evidence = cv2.GaussianBlur(diff / max(10.0, 5.0 * sigma) + rough, (0, 0), 0.5 * g)
-    differs = evidence > 1.0
+    differs = evidence > _pattern_floor(evidence, (a0, a1), (b0, b1), xl, xr, lines, g)
     rough = rough > 1.0
     # Only between the strips, and above the lowest level edge (the cloth or floor).
     xs = np.arange(w)
@@ -669,7 +731,7 @@ def segment_scene(img: np.ndarray, edges: list[LevelEdge], level: float | LevelL
     return SceneClasses(label, heap, shadow, float(shadow.sum()) / n_diff,
                         evidence=evidence, grain_px=g, residual=residual,
                         residual_noise=noise, background=sharp_model,
-                        colour_evidence=colour)
+                        colour_evidence=colour, strip=strip)
 
 
 def _chromaticity_distance(img: np.ndarray, model: np.ndarray) -> np.ndarray:
