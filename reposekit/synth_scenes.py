@@ -189,7 +189,6 @@ def scene_photo(*, width: int = 640, aspect: float = 4 / 3, cone_deg: float = 32
     """
     if wall not in ("paint", "tiles"):
         raise ValueError(f"wall must be 'paint' or 'tiles', not {wall!r}")
-    wall_kind = wall
     if tube not in (None, "left", "right"):
         raise ValueError(f"tube must be None, 'left' or 'right', not {tube!r}")
     if box not in (None, "left", "right"):
@@ -241,10 +240,11 @@ def scene_photo(*, width: int = 640, aspect: float = 4 / 3, cone_deg: float = 32
     # Wall: lit from the lamp's side, a faint blotchy paint.
     side = -1.0 if light_side == "left" else 1.0
     light = 1.0 - light_gradient * (0.5 + side * (x / W))  # brighter near the lamp
-    wall = wall_tone * (1 + 0.02 * _sample(tex, x * 0.3, w * 0.3)) * light
-    if wall_kind == "tiles":
-        wall = wall * _tiles(x, w - w_back, tile_frac * W, ce, np.random.default_rng([seed, 7]))
-    img = wall[..., None] * np.array([0.97, 1.0, 1.03], np.float32)
+    wall_px = wall_tone * (1 + 0.02 * _sample(tex, x * 0.3, w * 0.3)) * light
+    if wall == "tiles":  # (from a stream of its own: the rest of the scene is as without)
+        wall_px = wall_px * _tiles(x, w - w_back, tile_frac * W, ce,
+                                   np.random.default_rng([seed, 7]))
+    img = wall_px[..., None] * np.array([0.97, 1.0, 1.03], np.float32)
 
     # Table top: in table coordinates X = x, Y = w / sin e (depth); wood grain runs along X.
     # Band boundaries are straight: a pixel's coverage is its signed distance + 1/2.

@@ -427,10 +427,12 @@ def _try_scene(m: Measurement, color, edges, lines, o, limits, px, x_off, y_off)
             try:
                 reading = _read_scene(color, edges, lines, o, limits, px, classes, mask)
                 if strip is NARROW_STRIP:
+                    (a, b), (c, d) = STRIP[0], NARROW_STRIP[0]
                     reading.warnings.append(
                         "the heap or its shadow reaches into the margin strips where the bands "
-                        "beside it are read (the outer 2-12 % of the width on each side): they "
-                        "were read in narrower strips nearer the picture's sides (1-6 %)")
+                        f"beside it are read (the outer {a:.0%}-{b:.0%} of the width on each "
+                        "side): they were read in narrower strips nearer the picture's sides "
+                        f"({c:.0%}-{d:.0%})")
                 trial.warnings += reading.warnings
                 _finish(trial, reading, o, limits, px, x_off, y_off)
             except (MeasureError, BaseError, FlankError) as exc:
