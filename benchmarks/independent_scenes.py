@@ -22,13 +22,15 @@ horizontal, Y depth, Z up; orthographic camera at elevation e: u = X, v = Y sin 
 (dx, h cos e). Roll: positive = the picture's content turned counter-clockwise on screen.
 Pixel coordinates in the truth: x right, y down, pixel centres at integers. Its checks: the
 tangent angles equal atan(h / r) at e = 0 (to 1e-14 deg) and a brute-force hull of the
-ellipse (to 4e-9 deg); straight lines fitted to the heap's drawn mask lie within 0.11 deg
-of them (a 0.04 deg shallower bias: the grains' outline).
+ellipse (to 4e-9 deg; ``--check``); straight lines fitted to the heap's drawn mask, checked
+by its author on 25 scenes and not rerun here, lie within 0.11 deg of them (a 0.04 deg
+shallower bias: the grains' outline).
 
 Usage::
 
     python benchmarks/independent_scenes.py --seeds 0-119          # measure; print JSON
     python benchmarks/independent_scenes.py --seeds 0-119 --out DIR  # write JPEGs + truth
+    python benchmarks/independent_scenes.py --check                  # the truth's geometry
 """
 
 import argparse
@@ -214,7 +216,7 @@ def table_texture(rng, kind, base, rows, cols, s, row_density):
     return (f[..., None] * base[None, None, :]).astype(np.float32)
 
 
-def wall_texture(rng, kind, base, rows, cols, cos_e, s_unused=None):
+def wall_texture(rng, kind, base, rows, cols, cos_e):
     base = np.array(base, np.float32)
     yy = np.arange(rows, dtype=np.float32)[:, None]
     if kind == "painted":
@@ -260,7 +262,7 @@ def to_u8(a):
 
 
 # ----------------------------------------------------------------------------- scene
-def make_scene(seed, return_mask=False):
+def make_scene(seed):
     rng = np.random.default_rng(seed)
     T = {}
     # ---- image size
@@ -666,8 +668,6 @@ def make_scene(seed, return_mask=False):
     del gained
     heap_gray_meas = float(gray_of(np.array(cv2.mean(crop, mask=hmask)[:3]))) * 255
     canvas[by0:by1, bx0:bx1] = to_u8(crop)
-    mask_full = np.zeros((Hs, Ws), np.uint8)
-    mask_full[by0:by1, bx0:bx1] = hmask
     # ---- roll + downsample
     rr = math.radians(roll)
     R = np.array([[math.cos(rr), math.sin(rr)], [-math.sin(rr), math.cos(rr)]])
@@ -680,10 +680,6 @@ def make_scene(seed, return_mask=False):
     )
     img = cv2.resize(out_ss, (W, H), interpolation=cv2.INTER_AREA).astype(np.float32) / 255.0
     del out_ss, canvas
-    mask = None
-    if return_mask:
-        mss = cv2.warpAffine(mask_full, M, (W * SS, H * SS), flags=cv2.INTER_LINEAR)
-        mask = cv2.resize(mss, (W, H), interpolation=cv2.INTER_AREA).astype(np.float32) / 255.0
 
     def c2f(x, y):  # 1x canvas -> final image coords
         p = R @ (np.array([x, y]) - c_c) + c_o
@@ -764,8 +760,6 @@ def make_scene(seed, return_mask=False):
         )
     )
     T["_jpeg_q"] = q
-    if return_mask:
-        T["_mask"] = mask
     return bgr, T
 
 
@@ -872,6 +866,25 @@ def _summary(rows):
     }
 
 
+def check_tangents(n: int = 200, seed: int = 1) -> dict:
+    """Worst error (deg) of :func:`flank_angles` against atan(h / r) for upright and leaning
+    cones seen level (e = 0), and against the brute-force hull of :func:`flank_angles_numeric`
+    for cameras 0-20 deg above the table: ``n`` random cones."""
+    rng = np.random.default_rng(seed)
+    level = hull = 0.0
+    for _ in range(n):
+        h = math.tan(math.radians(rng.uniform(20, 45)))
+        dx = rng.uniform(-0.15, 0.15)
+        left, right, _, _ = flank_angles(dx, h, 0.0)
+        level = max(level, abs(left - math.degrees(math.atan(h / (1 + dx)))),
+                    abs(right - math.degrees(math.atan(h / (1 - dx)))))
+        e = math.radians(rng.uniform(0, 20))
+        left, right, _, _ = flank_angles(dx, h, e)
+        left_n, right_n = flank_angles_numeric(dx, h, e)
+        hull = max(hull, abs(left - left_n), abs(right - right_n))
+    return {"level_vs_atan_deg": level, "vs_brute_force_hull_deg": hull}
+
+
 def parse_seeds(sp):
     out = []
     for part in sp.split(","):
@@ -890,7 +903,13 @@ def main():
                     help="write the pictures (JPEG) and truth.csv / truth.json here instead "
                          "of measuring them")
     ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--check", action="store_true",
+                    help="check the truth's tangent angles (exact forms, brute-force hull)")
     a = ap.parse_args()
+    if a.check:
+        json.dump(check_tangents(), sys.stdout, indent=1)
+        print()
+        return
     seeds = parse_seeds(a.seeds)
     t0 = time.time()
     if a.out:
