@@ -306,13 +306,27 @@ def test_a_tiled_wall_is_a_pattern_of_the_bands_not_the_heap():
 
 def test_a_heap_framed_wide_is_read_in_narrower_margin_strips():
     # Footprints reaching to 11 % of the width from either side, into the strips the bands
-    # are read in (2-12 %): "the heap reaches into the picture's margins" for 10 of shadow
-    # scenes 0-11. The bands are then read in strips at 1-6 %, and it is said: all 12.
+    # are read in (2-12 %): "the heap or its cast shadow reaches into the picture's margins"
+    # for 10 of shadow scenes 0-11. The bands are then read in strips at 1-6 %, and it is
+    # said: all 12.
     scenes = [scene_photo(**{**random_scene(seed, "shadow"), "radius_frac": 0.39,
                              "heap_x_frac": 0.0}) for seed in range(12)]
     ms = _read_within((sc.image, sc.truth) for sc in scenes)
     assert all(m.ok for m in ms)
     assert sum(any("narrower strips" in w for w in m.warnings) for m in ms) >= 10
+
+
+def test_a_heap_framed_wider_than_the_narrower_strips_is_refused_saying_how_to_frame_it():
+    # Footprints reaching to 4 % of the width from either side, into the narrower strips
+    # too: no band is read clear of the heap, so the picture is refused, and the reason
+    # says where the margins are and what to do.
+    for seed in range(4):
+        sc = scene_photo(**{**random_scene(seed, "shadow"), "radius_frac": 0.46,
+                            "heap_x_frac": 0.0})
+        m = measure(sc.image[:, :, ::-1])
+        assert not m.ok and m.left_deg is None and m.right_deg is None
+        assert "reaches into the picture's margins" in m.error
+        assert "outer 12% of the width" in m.error and "more of the table" in m.error
 
 
 def test_the_pattern_floor_is_the_margins_pattern_and_not_a_toe_in_one_margin():
@@ -435,3 +449,26 @@ def test_an_overexposed_margin_strip_is_given_the_colour_the_light_would_have_gi
     # Nothing left to say: the whole near half clipped.
     assert _unclipped_ratio(np.full((h, w, 3), 255.0, np.float32), flat, other, (a1, b0),
                             (xl, xr), left) is None
+
+
+def test_the_shaded_side_of_a_dark_heap_of_the_tables_hue_is_heap_not_shadow(
+        load_benchmark, monkeypatch):
+    # Scene 1063 of the independent generator (brown seeds on wood, lit from the left, its
+    # shadow cast to the right): the heap's shaded side is dark and of the table's hue, as
+    # a shadow is, and was cut from the heap with the shadow, its right side "ending high".
+    # It keeps its grains' contrast as its light falls, which a shadow on the table does not.
+    from reposekit.imaging import scene
+
+    gen = load_benchmark("independent_scenes")
+    bgr, truth = gen.make_scene(1063)
+    _, img = gen._jpeg(bgr, truth["_jpeg_q"])
+    rgb = np.ascontiguousarray(img[:, :, ::-1])
+    m = measure(rgb)
+    assert m.ok, m.error
+    for side in ("left", "right"):
+        assert abs(getattr(m, f"{side}_deg") - truth[f"{side}_deg"]) < 0.3, m.summary()
+    assert any("cast shadow on the table beside the right toe" in w for w in m.warnings)
+    monkeypatch.setattr(scene, "SHADOW_MAX_TEXTURE", float("inf"))
+    before = measure(rgb)
+    assert not before.ok and "right side of the heap" in before.error
+    assert "ends high" in before.error

@@ -38,8 +38,11 @@ __all__ = ["measure", "measure_image", "validate_options", "DEFAULTS", "FIT_RANG
 
 #: Why a bench scene's reading fails where the heap (or its shadow) reaches into the
 #: margin strips (:func:`_try_scene` then reads the bands in narrower strips).
-INTO_MARGINS = ("the heap reaches into the picture's margins, where the bands beside it are "
-                "read: it cannot be told from them there")
+INTO_MARGINS = ("the heap or its cast shadow reaches into the picture's margins, where the "
+                "bands beside it are read (the outer "
+                f"{1 - STRIP[1][0]:.0%} of the width on each side, and the outer "
+                f"{1 - NARROW_STRIP[1][0]:.0%} where read again): it cannot be told from them "
+                "there; frame the heap with more of the table beside it")
 
 #: The flank heights fitted by default (``fit_range="auto"``), by how the toe was found.
 #: Where the toe is where the contour meets the base line, the lowest fifth is left out

@@ -39,6 +39,16 @@ STRIP = ((0.02, 0.12), (0.88, 0.98))
 #: :data:`STRIP` (a heap framed wide, a lamp low beside it).
 NARROW_STRIP = ((0.01, 0.06), (0.94, 0.99))
 
+#: Most roughness a cast shadow keeps for its light: over the model's, divided by the
+#: shadow's darkening ``k``. A shadow dims the table's texture with its light, its noise at
+#: most staying as it was, so that this stays under ``1 / k``: under 4 for shadows down to a
+#: quarter of the table's light (1.4 on median and 2.8 at the 99th percentile over the
+#: shadows of the generated shadow scenes 0-59). The shaded side of
+#: a dark heap of the table's hue (brown seeds on wood, lit from one side: independent scene
+#: 1063) is dark and of the table's colour too, but keeps its grains' contrast as its light
+#: falls: 4-8 there, where it was taken for the shadow and cut from the heap.
+SHADOW_MAX_TEXTURE = 4.0
+
 #: Least unit of the chromaticity distance in the contour's evidence (the margins' own
 #: scatter of it is added): on a gray table, whose chromaticity hardly scatters, a faint
 #: tint must not count as much as the heap's.
@@ -693,11 +703,12 @@ def segment_scene(img: np.ndarray, edges: list[LevelEdge], level: float | LevelL
         label[below] = 2
         label[(ys > edges[0].y_at(xs)[None, :]) & ~below] = 1
     # A cast shadow: darker than the prediction by the same ratio in every channel, and
-    # not rough like seeds.
+    # not rough like seeds, nor for its light (:data:`SHADOW_MAX_TEXTURE`).
     shadow = np.zeros((h, w), bool)
     if sm.shape[2] == 3:
         k, chroma = _gray_ratio(sm, model)
-        shadow = differs & (k < 0.97) & (chroma < 0.035) & ~rough & (label == 1)
+        shadow = (differs & (k < 0.97) & (chroma < 0.035) & ~rough & (label == 1)
+                  & (tex_ratio <= SHADOW_MAX_TEXTURE * k))
     heap = differs & ~shadow
     # Thin horizontal slivers along a band boundary beside the heap (its colour blurred
     # into a strong edge) are not heap: open with a vertical line about three grains tall
