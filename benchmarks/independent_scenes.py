@@ -840,7 +840,9 @@ def _work(args):
 
 def _summary(rows):
     """Figures of the readings: measured share, flank errors against the cone's tangent
-    lines, flanks over 1 and 2 deg with ``ok: true``, standard errors' honesty, refusals."""
+    lines, flanks over 1 and 2 deg with ``ok: true``, the worst antisymmetric part (left
+    error - right error) / 2 where both flanks were measured, standard errors' honesty,
+    refusals."""
     from collections import Counter
 
     err, z = [], []
@@ -852,6 +854,12 @@ def _summary(rows):
                 z.append(err[-1][0] / r[f"se_{side}"])
     e = np.abs([x[0] for x in err])
     z = np.asarray(z)
+    # (left error - right error) / 2 where both flanks were measured: a tilted base's sign
+    both = [r for r in rows if r["ok"] and r.get("measured_left") is not None
+            and r.get("measured_right") is not None]
+    anti = [((r["measured_left"] - r["left_deg"]) - (r["measured_right"] - r["right_deg"])) / 2
+            for r in both]
+    worst = int(np.argmax(np.abs(anti))) if anti else None
     return {
         "scenes": len(rows),
         "measured": sum(r["ok"] for r in rows),
@@ -859,6 +867,8 @@ def _summary(rows):
         "flank_error_worst_deg": float(e.max()) if e.size else None,
         "over_1deg": [[s, side, round(d, 3)] for d, s, side in err if abs(d) > 1.0],
         "over_2deg": [[s, side, round(d, 3)] for d, s, side in err if abs(d) > 2.0],
+        "antisymmetric_worst_deg": float(abs(anti[worst])) if anti else None,
+        "antisymmetric_seed": both[worst]["seed"] if anti else None,
         "error_over_se_rms": float(np.sqrt(np.mean(z * z))) if z.size else None,
         "within_2se_share": float(np.mean(np.abs(z) <= 2.0)) if z.size else None,
         "refused": Counter(str(r["error"]).split(" (read as")[0][:90] for r in rows

@@ -206,3 +206,24 @@ def test_a_turned_camera_changes_the_true_roll_only(script, capsys):
     (s,) = json.loads(capsys.readouterr().out)["sets"]
     assert s["measured"] == 1
     assert s["roll_error_worst_deg"] < 0.2 and s["flank_error_worst_deg"] < 0.5
+
+
+def test_the_independent_generators_summary_of_known_errors(load_benchmark):
+    gen = load_benchmark("independent_scenes")
+    rows = [{"seed": 1, "ok": True, "left_deg": 30.0, "right_deg": 32.0, "measured_left": 30.4,
+             "measured_right": 31.8, "se_left": 0.2, "se_right": 0.2, "error": None},
+            {"seed": 2, "ok": True, "left_deg": 30.0, "right_deg": 30.0, "measured_left": 31.5,
+             "measured_right": None, "se_left": 0.5, "se_right": None, "error": None},
+            {"seed": 3, "ok": False, "left_deg": 30.0, "right_deg": 30.0,
+             "error": "no heap found (read as a heap standing on the table)"}]
+    s = gen._summary(rows)
+    assert (s["scenes"], s["measured"]) == (3, 2)
+    assert s["flank_error_mean_deg"] == pytest.approx((0.4 + 0.2 + 1.5) / 3)
+    assert s["flank_error_worst_deg"] == pytest.approx(1.5)
+    assert s["over_1deg"] == [[2, "left", 1.5]] and s["over_2deg"] == []
+    # (only seed 1 has both flanks: (0.4 - (-0.2)) / 2)
+    assert s["antisymmetric_worst_deg"] == pytest.approx(0.3)
+    assert s["antisymmetric_seed"] == 1
+    assert s["error_over_se_rms"] == pytest.approx(np.sqrt((4 + 1 + 9) / 3))
+    assert s["within_2se_share"] == pytest.approx(2 / 3)
+    assert s["refused"] == [("no heap found", 1)]
