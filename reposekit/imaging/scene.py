@@ -599,7 +599,7 @@ def _pattern_floor(evidence: np.ndarray, left, right, xl: float, xr: float,
     for (a, b), outer in ((left, slice(left[0], sum(left) // 2)),
                           (right, slice(sum(right) // 2, right[1]))):
         q = np.minimum(reached(slice(a, b)), reached(outer))
-        ends.append(cv2.dilate(q.astype(np.float32)[:, None], np.ones((k, 1), np.uint8))[:, :1])
+        ends.append(cv2.dilate(q.astype(np.float32)[:, None], np.ones((k, 1), np.uint8)))
     if PATTERN_RAISE * max(float(e.max()) for e in ends) <= 1.0:
         return np.ones((h, w), np.float32)  # (a plain background: nothing to carry)
     return np.maximum(1.0, PATTERN_RAISE * _model(ends[0], ends[1], xl, xr, h, w, lines)[..., 0])
