@@ -187,14 +187,16 @@ def test_a_heap_of_the_tables_colour_and_hue_is_refused_for_that_reason(hue_blin
     assert "the left flank's outline could not be traced cleanly" in m.error
     assert ("the right flank's outline differs from the table and wall by its texture alone "
             "along 67%") in m.error
-    # Lifting the gates shows why the left one was refused: it would be off (by 0.57 deg;
-    # 1.1 deg before the light's field was fitted from 1.5 %, not 4 %).
+    # Lifting the gates shows why the left one was refused: it would be off (by 0.34 deg;
+    # 0.57 before the heap's lit side, brighter than the table by one ratio and as rough as
+    # the pine, was partly taken for more light on the table; 1.1 deg before the light's
+    # field was fitted from 1.5 %, not 4 %).
     lifted = measure(sc.image[:, :, ::-1], limits={"max_scene_rel_rms": 1.0,
                                                    "max_scene_se_deg": 9.0,
                                                    "max_scene_weak_edge": 1.0,
                                                    "max_scene_texture_only": 1.0})
     assert lifted.ok, lifted.error
-    assert abs(lifted.left_deg - sc.truth["left_deg"]) > 0.5
+    assert abs(lifted.left_deg - sc.truth["left_deg"]) > 0.3
     # The right one happens to be traced within 0.1 deg: what that gate costs.
     assert abs(lifted.right_deg - sc.truth["right_deg"]) < 0.1
 
@@ -207,10 +209,14 @@ def test_a_flank_told_by_its_texture_alone_is_refused(assert_flank_refused, seed
     # most of the left flank the heap's colour and hue step by under 4 times the noise from
     # the table's, and only the grains' texture tells it. Measured anyway, the flank is
     # 1.0-1.5 deg off and passes every other gate (2053's right flank is measured alone).
+    # (Since part of 2053's lit side is taken for more light on the oak, its left flank's
+    # standard error, 0.40 deg, refuses it first: that gate is lifted here.)
     sc = scene_photo(**random_scene(seed, "bench"))
-    m = measure(sc.image[:, :, ::-1])
+    se_lifted = {"max_scene_se_deg": 9.0}
+    m = measure(sc.image[:, :, ::-1], limits=se_lifted)
     assert_flank_refused(m, side, f"by its texture alone along {share}%", sc.truth)
-    lifted = measure(sc.image[:, :, ::-1], limits={"max_scene_texture_only": 1.0})
+    assert not measure(sc.image[:, :, ::-1]).flanks.get(side)
+    lifted = measure(sc.image[:, :, ::-1], limits={**se_lifted, "max_scene_texture_only": 1.0})
     assert lifted.ok and lifted.mode == "both"
     assert abs(getattr(lifted, f"{side}_deg") - sc.truth[f"{side}_deg"]) > off
 
@@ -744,3 +750,110 @@ def test_a_crop_that_leaves_one_level_edge_reads_the_same_heap():
     assert len(full.base["level_edges"]) == 2 and len(crop.base["level_edges"]) == 1
     assert crop.ok and crop.base["method"] == "toes on level edges"
     assert abs(crop.left_deg - full.left_deg) < 0.1 and abs(crop.right_deg - full.right_deg) < 0.1
+
+
+def _lined_bands(lines_every=40, line_rows=2, mat_line_at=None, seed=0):
+    """A wall (rows 0-299) ruled by darker lines, a table (300-499), a dark cloth below,
+    with a little noise; ``mat_line_at``: a light line that many rows below the table's
+    back edge (the first ruled line of a cutting mat)."""
+    rng = np.random.default_rng(seed)
+    h, w = 600, 800
+    img = np.empty((h, w, 3), np.float32)
+    img[:300] = (200, 205, 210)
+    img[300:500] = (150, 175, 190)
+    img[500:] = (30, 30, 35)
+    for y in range(lines_every // 2, 300 - lines_every // 2, lines_every):
+        img[y:y + line_rows] -= 60.0
+    if mat_line_at is not None:
+        img[300 + mat_line_at:300 + mat_line_at + line_rows] += 40.0
+    img += rng.normal(0.0, 2.0, img.shape)
+    return np.clip(img, 0, 255).astype(np.uint8)
+
+
+@pytest.mark.parametrize("line_rows", [1, 2, 3])
+def test_thin_lines_across_a_band_bound_no_band(line_rows, monkeypatch):
+    # A tiled wall's grout between two rows of tiles is a line, with the wall's colour on
+    # both sides: no band ends there. Seven of them, each stepping more than the wall's
+    # foot does, were taken for the table's edges (independent scenes 2019 and 2091:
+    # "no heap found", the table's front put at the second line from the top); only the
+    # table's back edge and front are band boundaries (without the rule, LINE_WIDTH 0,
+    # the lines bound bands again).
+    from reposekit.imaging import scene
+
+    img = _lined_bands(line_rows=line_rows)
+    edges = level_edges(img)
+    rows = [e.y_left for e in edges if not e.line]
+    assert len(rows) == 2 and np.allclose(rows, [299.5, 499.5], atol=1.0), rows
+    # (the lines are level references all the same, each by one of its sides or both)
+    lines = [e.y_left for e in edges if e.line]
+    centres = 20 + 40 * np.arange(7) + 0.5 * line_rows
+    assert all(np.abs(centres - y).min() < 3.0 for y in lines) and len(lines) >= 7
+    monkeypatch.setattr(scene, "LINE_WIDTH", 0)
+    assert len([e for e in level_edges(img) if not e.line]) > 2
+
+
+def test_a_ruled_line_beside_a_band_boundary_is_no_boundary_of_its_own():
+    # A cutting mat's first ruled line 6 rows below the wall's foot: it steps back to the
+    # mat's colour, so it bounds no band (independent scene 2013: it was taken for the
+    # table's front, 5 px under its back edge, and no heap was found on so thin a table).
+    rows = [e.y_left for e in level_edges(_lined_bands(mat_line_at=6)) if not e.line]
+    assert len(rows) == 2 and np.allclose(rows, [299.5, 499.5], atol=1.0), rows
+
+
+def _independent_scene(load_benchmark, seed):
+    """Scene ``seed`` of the independent generator (``benchmarks/independent_scenes.py``),
+    JPEG-encoded as its benchmark encodes it: the RGB picture and its truth."""
+    gen = load_benchmark("independent_scenes")
+    bgr, truth = gen.make_scene(seed)
+    _, img = gen._jpeg(bgr, truth["_jpeg_q"])
+    return np.ascontiguousarray(img[:, :, ::-1]), truth
+
+
+def _assert_both_flanks_within(m, truth, tol):
+    assert m.ok, m.error
+    for side in ("left", "right"):
+        assert abs(getattr(m, f"{side}_deg") - truth[f"{side}_deg"]) < tol, m.summary()
+
+
+def test_the_grout_between_rows_of_tiles_is_not_the_tables_edge(load_benchmark, monkeypatch):
+    # Independent scene 2091: a gray heap on a white table before a tiled wall. With the
+    # grout lines taken for band boundaries, the table's front was put at the second one
+    # from the top, and the whole table was "below the support".
+    from reposekit.imaging import scene
+
+    rgb, truth = _independent_scene(load_benchmark, 2091)
+    _assert_both_flanks_within(measure(rgb), truth, 0.3)
+    monkeypatch.setattr(scene, "LINE_WIDTH", 0)
+    before = measure(rgb)
+    assert not before.ok and "no heap found on the table" in before.error
+
+
+def test_upright_grout_lines_the_margins_outer_halves_miss_are_the_walls_pattern(
+        load_benchmark, monkeypatch):
+    # Independent scene 2000: tiles wider than half a margin strip, so that the strip's
+    # outer half may hold no upright grout line, and the floor the wall's pattern sets was
+    # not raised there: the grout lines above the heap were taken for it, and its outline
+    # climbed them. On the wall, where neither the heap's toe nor its shadow reach the
+    # margins, the whole strip says what the pattern is.
+    from reposekit.imaging import scene
+
+    rgb, truth = _independent_scene(load_benchmark, 2000)
+    _assert_both_flanks_within(measure(rgb), truth, 0.3)
+    floor = scene._pattern_floor
+    monkeypatch.setattr(scene, "_pattern_floor",
+                        lambda *a, **k: floor(*a, **{**k, "wall_ends": None}))
+    assert not measure(rgb).ok
+
+
+def test_a_patch_of_more_light_on_the_table_is_not_the_heap(load_benchmark, monkeypatch):
+    # Independent scene 2019: a dark heap on a white table, its lamp brightening the table
+    # by 3 % beside the right flank more than the light's smooth field says. The patch
+    # differed from the bands and joined the heap, and the right flank was refused. It is
+    # brighter by one ratio in every channel, and no rougher than that light makes it.
+    from reposekit.imaging import scene
+
+    rgb, truth = _independent_scene(load_benchmark, 2019)
+    _assert_both_flanks_within(measure(rgb), truth, 0.3)
+    monkeypatch.setattr(scene, "LIT_MAX_TEXTURE", 0.0)
+    before = measure(rgb)
+    assert before.ok and before.right_deg is None and before.refused_flanks

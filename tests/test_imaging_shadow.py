@@ -304,6 +304,18 @@ def test_a_tiled_wall_is_a_pattern_of_the_bands_not_the_heap():
     assert all(m.ok for m in _read_within((sc.image, sc.truth) for sc in scenes))
 
 
+def test_tiles_wider_than_half_a_margin_strip_are_the_walls_pattern_too():
+    # Tiles 8-10 % of the width across: a margin strip's outer half may hold no upright
+    # grout line, and the pattern's floor, the least of the whole strip's and its outer
+    # half's, stayed at 1 there (so that a toe in the strip's inner half is not taken for a
+    # pattern): the grout lines above the heap differed from the bands and joined it. On
+    # the wall no toe reaches the margins, and the whole strip counts: 4 of shadow scenes
+    # 0-11 were measured, now all 12.
+    scenes = [scene_photo(**{**random_scene(seed, "shadow"), "wall": "tiles",
+                             "tile_frac": 0.08 + 0.01 * (seed % 3)}) for seed in range(12)]
+    assert all(m.ok for m in _read_within((sc.image, sc.truth) for sc in scenes))
+
+
 def test_a_heap_framed_wide_is_read_in_narrower_margin_strips():
     # Footprints reaching to 11 % of the width from either side, into the strips the bands
     # are read in (2-12 %): "the heap or its cast shadow reaches into the picture's margins"
@@ -350,6 +362,17 @@ def test_the_pattern_floor_is_the_margins_pattern_and_not_a_toe_in_one_margin():
     toe = ev.copy()
     toe[150:190, (a0 + a1) // 2:a1 + 20] = 5.0
     assert np.all(_pattern_floor(toe, *args) == 1.0)
+    # Upright grout lines in the strips' inner halves only (tiles wider than half a strip):
+    # above the wall's foot (row 100 in both strips) the whole strip counts, below it the
+    # toe there still does not raise the floor.
+    wide = ev.copy()
+    for a, b in (((a0 + a1) // 2 + 2, a1), (b0, (b0 + b1) // 2 - 2)):
+        wide[:100, a:b:8] = 3.0
+    assert np.all(_pattern_floor(wide, *args) == 1.0)
+    feet = {"wall_ends": (100.0, 100.0)}
+    floor = _pattern_floor(wide, *args, **feet)
+    assert floor[:90].min() > 3.0 and np.all(floor[110:] == 1.0)
+    assert np.all(_pattern_floor(toe, *args, **feet) == 1.0)
 
 
 def test_a_channel_the_model_has_clipped_is_left_out_of_the_shadows_ratio():

@@ -106,7 +106,8 @@ def _draw_scene(img, m, P, thick, font) -> tuple:
     """The classes of a scene: level edges (labelled by what they bound) and the cast
     shadow that was cut away (outlined and shaded). Returns their legend entries."""
     extra = []
-    edges = m.base.get("level_edges") or []
+    # (thin lines across a band, the grout of a tiled wall, bound no class)
+    edges = [e for e in m.base.get("level_edges") or [] if not e.get("line")]
     for e in edges:
         a, b = e["points_px"]
         cv2.line(img, P(a), P(b), _CYAN, max(1, thick - 1), cv2.LINE_AA)

@@ -316,15 +316,17 @@ def _measure_into(m: Measurement, img: np.ndarray, decode_factor: float, o: dict
              ) if img.ndim == 3 else work
     lines, edges = level_lines(level_edges(color, limits["max_roll_deg"]))
     scene_error = scene_reading = None
-    # Bands: level edges at least 1 % of the height apart (a table edge's highlight is
-    # one boundary, not a band).
-    bands = [e for i, e in enumerate(edges)
-             if i == 0 or e.y_left - edges[i - 1].y_left > 0.01 * work.shape[0]]
+    # Bands: between the level edges that bound them (not a thin line across one, the grout
+    # of a tiled wall), at least 1 % of the height apart (a table edge's highlight is one
+    # boundary, not a band).
+    bounds = _band_boundaries(edges)
+    bands = [e for i, e in enumerate(bounds)
+             if i == 0 or e.y_left - bounds[i - 1].y_left > 0.01 * work.shape[0]]
     # (A gray picture too: without hue, and without telling a cast shadow from the heap by
     # its equal darkening of every channel, the bands still model what surrounds the heap,
     # where a threshold splits the picture at its strongest contrast.)
     is_scene = len(bands) >= 2 and o["base"] == "auto"
-    scene_args = (color, edges, lines, o, limits, px, x_off, y_off)
+    scene_args = (color, bounds, lines, o, limits, px, x_off, y_off)
     if is_scene:
         # Bands across the picture (wall, table top, its front, a cloth below): find the
         # heap as what stands on the table and differs from the bands.
@@ -377,6 +379,11 @@ def _measure_into(m: Measurement, img: np.ndarray, decode_factor: float, o: dict
     return _after_reading(m, img, edges, px, x_off, y_off, decode_factor)
 
 
+def _band_boundaries(edges: list) -> list:
+    """The level edges that bound bands (not the thin lines across one)."""
+    return [e for e in edges if not e.line]
+
+
 def _toes_clear_of_margins(r: _Reading, width: int) -> bool:
     """Both toes of reading ``r``'s heap lie between the picture's margin strips (where a
     reading as a heap on a table reads the bands beside it)."""
@@ -413,6 +420,7 @@ def _try_scene(m: Measurement, color, edges, lines, o, limits, px, x_off, y_off)
             # the steps seen in them)
             narrow_lines, narrow_edges = level_lines(
                 level_edges(color, limits["max_roll_deg"], strip))
+            narrow_edges = _band_boundaries(narrow_edges)
             if len(narrow_edges) < len(edges):
                 break  # (not the same bands)
             lines, edges = narrow_lines, narrow_edges
@@ -498,7 +506,8 @@ def _after_reading(m: Measurement, img, edges, px, x_off, y_off, decode_factor):
     """The level edges into the result, and the check for marks drawn over the slope."""
     m.base["level_edges"] = [
         {"roll_deg": e.roll_deg, "points_px": [[e.x_left * px + x_off, e.y_left * px + y_off],
-                                               [e.x_right * px + x_off, e.y_right * px + y_off]]}
+                                               [e.x_right * px + x_off, e.y_right * px + y_off]],
+         **({"line": True} if e.line else {})}
         for e in edges]
     _label_edges(m, px)
     drawn = drawn_over_slope(m, img, decode_factor, x_off, y_off)  # lines and labels on it
@@ -520,7 +529,9 @@ def _label_edges(m: Measurement, px: float) -> None:
     for e in sorted(edges, key=lambda e: e["points_px"][0][1] + e["points_px"][1][1]):
         (x0, y0), (x1, y1) = e["points_px"]
         y = y0 + (ax - x0) * (y1 - y0) / (x1 - x0 or 1.0)
-        if m.base.get("method") != "toes on level edges":
+        if e.get("line"):
+            e["label"] = "line across a band"
+        elif m.base.get("method") != "toes on level edges":
             e["label"] = "level edge"
         elif y < y_support - tol:
             e["label"] = "background | support surface"

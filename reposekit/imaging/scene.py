@@ -49,6 +49,10 @@ NARROW_STRIP = ((0.01, 0.06), (0.94, 0.99))
 #: falls: 4-8 there, where it was taken for the shadow and cut from the heap.
 SHADOW_MAX_TEXTURE = 4.0
 
+#: Most roughness, over the model's and divided by its brightening, of a patch of the table
+#: lit more than the margins' line carries: the light scales the texture it falls on.
+LIT_MAX_TEXTURE = 1.25
+
 #: Least unit of the chromaticity distance in the contour's evidence (the margins' own
 #: scatter of it is added): on a gray table, whose chromaticity hardly scatters, a faint
 #: tint must not count as much as the heap's.
@@ -77,6 +81,11 @@ GAIN_MIN, GAIN_MAX = 0.015, 0.3
 #: the strips must depart to differ from the bands.
 PATTERN_SHARE, PATTERN_RAISE = 0.05, 1.25
 
+#: Most rows between the two sides of a thin line across a band (:func:`_line_sides`):
+#: the steps of a line 1-3 px wide are found 4-5 rows apart (the step's own reach is two
+#: rows either side).
+LINE_WIDTH = 8
+
 #: Gray level (of 255) from which a pixel, in every channel, counts as overexposed.
 SATURATED = 245.0
 
@@ -87,7 +96,8 @@ class LevelEdge:
 
     ``y_left`` / ``y_right`` are its rows at the strip centres ``x_left`` / ``x_right``;
     ``contrast`` the colour step across it (gray levels); ``roll_deg`` its tilt
-    (positive: descending to the right on screen).
+    (positive: descending to the right on screen). ``line``: a thin line across a band
+    (the grout between rows of tiles), level like a band boundary but bounding no band.
     """
 
     y_left: float
@@ -96,6 +106,7 @@ class LevelEdge:
     x_right: float
     contrast: float
     roll_deg: float
+    line: bool = False
 
     def y_at(self, x):
         t = (np.asarray(x, float) - self.x_left) / (self.x_right - self.x_left)
@@ -216,8 +227,35 @@ def _step_at(d: np.ndarray, y: float, min_step: float, reach: int = 3) -> float 
     return float(i0 + k)
 
 
+def _line_sides(steps: list[tuple[float, float]], sig: np.ndarray) -> list[bool]:
+    """Which of ``steps`` (of the row signal ``sig``) are a side of a thin line across a
+    band: a step and, at most :data:`LINE_WIDTH` rows below it, one back to the same colour,
+    to within half the line's contrast (the tiles either side of a grout line differ by a
+    few per cent; the grout between two rows of tiles, a seam, the ruled lines of a cutting
+    mat). Band boundaries join two colours; a line has one on both sides, so it bounds no
+    band, though it is as level as they are."""
+    n = sig.shape[0]
+
+    def at(y):
+        return sig[int(np.clip(round(y), 0, n - 1))]
+
+    side = [False] * len(steps)
+    for i, (p, sp) in enumerate(steps):
+        for j in range(i + 1, len(steps)):
+            q, sq = steps[j]
+            if q - p > LINE_WIDTH:
+                break
+            above, below = at(p - 2), at(q + 2)  # (the steps' own reach)
+            contrast = np.linalg.norm(at(0.5 * (p + q)) - 0.5 * (above + below))
+            if np.linalg.norm(below - above) < 0.5 * contrast and contrast > min(sp, sq):
+                side[i] = side[j] = True
+    return side
+
+
 def _side_steps(img, x0, x1, min_step):
-    """Steps of one margin strip: row, colour step vector, local tilt (deg), straightness."""
+    """Steps of one margin strip: row, colour step vector, local tilt (deg), straightness,
+    size, the colours above and below, and whether it is a side of a thin line
+    (:func:`_line_sides`)."""
     sig = cv2.GaussianBlur(_strip_signal(img, x0, x1), (1, 0), 1.2).reshape(img.shape[0], -1)
     thirds = np.linspace(x0, x1, 4).astype(int)
     subs = [_step_strength(cv2.GaussianBlur(_strip_signal(img, a, max(a + 1, b)), (1, 0),
@@ -227,12 +265,15 @@ def _side_steps(img, x0, x1, min_step):
     n = sig.shape[0]
     out = []
     steps = [p for p in _steps(sig, min_step) if 4 <= p[0] <= n - 5]  # (not the frame)
+    steps = [(*p, line) for p, line in zip(steps, _line_sides(steps, sig), strict=True)]
     cxm = cx - cx.mean()
     # How much each row varies across the strip (a wall, a table top, its face are uniform
     # along the rows at this scale; a checked cloth or wood grain is not).
     strip = cv2.GaussianBlur(np.ascontiguousarray(img[:, x0:x1]).astype(np.float32), (0, 0), 1.2)
     across = np.linalg.norm(strip.reshape(n, x1 - x0, -1).std(axis=1), axis=1)
-    for y, size in sorted(steps, key=lambda p: -p[1])[:16]:  # the strongest steps
+    # (the strongest steps, band boundaries before lines: the grout of a tiled wall steps
+    # more than the wall's foot)
+    for y, size, line in sorted(steps, key=lambda p: (p[2], -p[1]))[:16]:
         # (a band boundary steps as much in each third of the strip; a flank or a shadow's
         # edge crossing part of it steps in one third only, and the others' strongest
         # change near that row is noise, at any row: not a sign of a straight edge)
@@ -248,7 +289,8 @@ def _side_steps(img, x0, x1, min_step):
         a, b = sig[above].mean(axis=0), sig[below].mean(axis=0)
         if min(across[above].mean(), across[below].mean()) > 0.3 * np.linalg.norm(b - a):
             continue  # a line inside a pattern, not the boundary of two bands
-        out.append((y, b - a, float(np.degrees(np.arctan(fit[0]))), resid, size, a, b))
+        out.append((y, b - a, float(np.degrees(np.arctan(fit[0]))), resid, size, a, b,
+                    line))
     return out
 
 
@@ -266,8 +308,10 @@ def level_edges(img: np.ndarray, max_roll_deg: float = 10.0, strip: tuple = STRI
     ``img`` is the working image (gray or BGR). A colour step in the left strip is
     paired with a step of the same colours in the right strip; each must be
     straight across its strip and tilted there as the line joining them (a grain,
-    a heap's flank or a shadow's edge is not). ``strip``: the margin strips (fractions of
-    the width). Returned top to bottom.
+    a heap's flank or a shadow's edge is not). A pair with a side of a thin line across a
+    band (the grout between rows of tiles) in either strip is returned marked as a line
+    (``line``): a level reference, but no band's boundary. ``strip``: the margin
+    strips (fractions of the width). Returned top to bottom.
     """
     h, w = img.shape[:2]
     xs = [(int(a * w), max(int(a * w) + 3, int(b * w))) for a, b in strip]
@@ -321,7 +365,8 @@ def level_edges(img: np.ndarray, max_roll_deg: float = 10.0, strip: tuple = STRI
             continue
         used_l.add(i)
         used_r.add(j)
-        out.append(LevelEdge(yl, yr, xl, xr, contrast, roll))
+        out.append(LevelEdge(yl, yr, xl, xr, contrast, roll,
+                             line=bool(left[i][7] or right[j][7])))
     return sorted(out, key=lambda e: e.y_left + e.y_right)
 
 
@@ -574,7 +619,8 @@ def _illumination_gain(sm: np.ndarray, model: np.ndarray, tex_ratio: np.ndarray,
 
 
 def _pattern_floor(evidence: np.ndarray, left, right, xl: float, xr: float,
-                   lines: LevelLines, g: float, share: float = PATTERN_SHARE) -> np.ndarray:
+                   lines: LevelLines, g: float, share: float = PATTERN_SHARE,
+                   wall_ends: tuple[float, float] | None = None) -> np.ndarray:
     """Least evidence (H x W) for a pixel to differ from the bands: 1, or more in rows
     whose background departs from the model by itself (the grout and the tiles of a tiled
     wall, the lines of a printed mat: the model carries a row's mean colour, and such a
@@ -585,7 +631,10 @@ def _pattern_floor(evidence: np.ndarray, left, right, xl: float, xr: float,
     carried along the level lines like the model, raised by :data:`PATTERN_RAISE`. A
     pattern fills the strip; so the strip's outer half must show it too (the heap's toe,
     or its shadow, reaching into the strip from the picture's middle is no pattern, and
-    must still be seen there).
+    must still be seen there). Above the wall's foot (``wall_ends``: its row at the left
+    and right strip's centre), where a heap standing on the table below does not reach the
+    margins, the whole strip is enough: a tiled wall's upright grout lines, a tile or more
+    apart, may miss a strip's outer half.
     """
     h, w = evidence.shape
     k = 2 * max(1, int(round(g))) + 1
@@ -596,9 +645,14 @@ def _pattern_floor(evidence: np.ndarray, left, right, xl: float, xr: float,
         return np.partition(part, rank, axis=1)[:, rank]
 
     ends = []
-    for (a, b), outer in ((left, slice(left[0], sum(left) // 2)),
-                          (right, slice(sum(right) // 2, right[1]))):
-        q = np.minimum(reached(slice(a, b)), reached(outer))
+    feet = wall_ends or (None, None)
+    for (a, b), outer, foot in ((left, slice(left[0], sum(left) // 2), feet[0]),
+                                (right, slice(sum(right) // 2, right[1]), feet[1])):
+        whole = reached(slice(a, b))
+        q = np.minimum(whole, reached(outer))
+        if foot is not None:
+            wall = slice(0, int(np.clip(foot, 0, h)))
+            q[wall] = whole[wall]
         ends.append(cv2.dilate(q.astype(np.float32)[:, None], np.ones((k, 1), np.uint8)))
     if PATTERN_RAISE * max(float(e.max()) for e in ends) <= 1.0:
         return np.ones((h, w), np.float32)  # (a plain background: nothing to carry)
@@ -625,7 +679,9 @@ def segment_scene(img: np.ndarray, edges: list[LevelEdge], level: float | LevelL
     gray levels along the rows, over about a grain) differs from the background
     model; to the cast shadow when it differs only by being darker, by the same
     ratio in all three channels, is not rough like seeds, and lies on the support
-    surface.
+    surface. Brighter so, by less than :data:`GAIN_MAX` and no rougher than that light
+    makes it, it is more light on the support (a patch the light's field leaves), not
+    the heap.
 
     Parameters
     ----------
@@ -686,7 +742,11 @@ def segment_scene(img: np.ndarray, edges: list[LevelEdge], level: float | LevelL
     # seeds close to the table in colour still differ in texture.
     rough = np.log2(np.maximum(tex_ratio, 1.0))
     evidence = cv2.GaussianBlur(diff / max(10.0, 5.0 * sigma) + rough, (0, 0), 0.5 * g)
-    differs = evidence > _pattern_floor(evidence, (a0, a1), (b0, b1), xl, xr, lines, g)
+    # (the wall's foot, where the table is seen as a band below it: the top band boundary)
+    wall_ends = (float(edges[0].y_at(xl)), float(edges[0].y_at(xr))) if len(edges) >= 2 \
+        else None
+    differs = evidence > _pattern_floor(evidence, (a0, a1), (b0, b1), xl, xr, lines, g,
+                                        wall_ends=wall_ends)
     rough = rough > 1.0
     # Only between the strips, and above the lowest level edge (the cloth or floor).
     xs = np.arange(w)
@@ -709,6 +769,12 @@ def segment_scene(img: np.ndarray, edges: list[LevelEdge], level: float | LevelL
         k, chroma = _gray_ratio(sm, model)
         shadow = (differs & (k < 0.97) & (chroma < 0.035) & ~rough & (label == 1)
                   & (tex_ratio <= SHADOW_MAX_TEXTURE * k))
+        # More light on the table than the margins' line carries (a lamp's pool, a patch
+        # the light field's smooth fit leaves): brighter by one ratio in every channel,
+        # its texture raised by that ratio and no more (seeds add their own).
+        lit = (differs & (k > 1.0) & (k < 1.0 + GAIN_MAX) & (chroma < 0.035) & ~rough
+               & (label == 1) & (tex_ratio <= LIT_MAX_TEXTURE * k))
+        differs &= ~lit
     heap = differs & ~shadow
     # Thin horizontal slivers along a band boundary beside the heap (its colour blurred
     # into a strong edge) are not heap: open with a vertical line about three grains tall
