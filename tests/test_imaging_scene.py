@@ -857,3 +857,30 @@ def test_a_patch_of_more_light_on_the_table_is_not_the_heap(load_benchmark, monk
     monkeypatch.setattr(scene, "LIT_MAX_TEXTURE", 0.0)
     before = measure(rgb)
     assert before.ok and before.right_deg is None and before.refused_flanks
+
+
+def test_a_band_boundary_out_of_focus_is_still_a_level_edge(monkeypatch):
+    # A table's back edge seen from near its front is out of focus: the wall's colour turns
+    # into the table's over a dozen rows, and over the five rows the step is read across it
+    # changed by under the least step (independent scene 3035: the back edge not found, the
+    # table and the wall one band, the shadow on the table not cut from the heap, whose
+    # right flank came out 1.33 deg off). Read over six rows either side as well, it is
+    # found where it is; the sharp edges below are found as before.
+    import cv2
+
+    from reposekit.imaging import scene
+
+    rng = np.random.default_rng(1)
+    h, w = 600, 800
+    img = np.empty((h, w, 3), np.float32)
+    img[:300] = (184, 207, 203)
+    img[300:] = (200, 202, 212)
+    img = cv2.GaussianBlur(img, (1, 0), sigmaX=0.1, sigmaY=4.0)
+    img[500:540] = (150, 160, 170)
+    img[540:] = (30, 30, 35)
+    img = np.clip(img + rng.normal(0.0, 1.5, img.shape), 0, 255).astype(np.uint8)
+    rows = [e.y_left for e in level_edges(img) if not e.line]
+    assert len(rows) == 3 and np.allclose(rows, [299.5, 499.5, 539.5], atol=1.0), rows
+    monkeypatch.setattr(scene, "SOFT_HALF", 2)
+    rows = [e.y_left for e in level_edges(img) if not e.line]
+    assert len(rows) == 2 and np.allclose(rows, [499.5, 539.5], atol=1.0), rows

@@ -86,6 +86,11 @@ PATTERN_SHARE, PATTERN_RAISE = 0.05, 1.25
 #: rows either side).
 LINE_WIDTH = 8
 
+#: Rows either side a soft step is read between (:func:`_side_steps`): a band boundary
+#: spread over a dozen rows, out of focus, steps by a fraction of its change over the five
+#: rows the sharp reading spans.
+SOFT_HALF = 6
+
 #: Gray level (of 255) from which a pixel, in every channel, counts as overexposed.
 SATURATED = 245.0
 
@@ -188,11 +193,11 @@ def _strip_signal(img: np.ndarray, x0: int, x1: int) -> np.ndarray:
     return sig.reshape(sig.shape[0], -1)
 
 
-def _step_strength(sig: np.ndarray) -> np.ndarray:
+def _step_strength(sig: np.ndarray, half: int = 2) -> np.ndarray:
     """Each row's colour step in a (smoothed) row signal: half the colour distance between
-    the rows two above and two below it (0 within two rows of either end)."""
+    the rows ``half`` above and ``half`` below it (0 within ``half`` rows of either end)."""
     d = np.zeros(sig.shape[0])
-    d[2:-2] = np.linalg.norm(sig[4:] - sig[:-4], axis=1) / 2.0
+    d[half:-half] = np.linalg.norm(sig[2 * half:] - sig[:-2 * half], axis=1) / 2.0
     return d
 
 
@@ -202,9 +207,10 @@ def _vertex(a: float, b: float, c: float) -> float:
     return 0.5 * (a - c) / den if den < 0 else 0.0
 
 
-def _steps(sm: np.ndarray, min_step: float) -> list[tuple[float, float]]:
-    """Sub-pixel rows and sizes of the colour steps in a (smoothed) row signal."""
-    d = _step_strength(sm)
+def _steps(sm: np.ndarray, min_step: float, half: int = 2) -> list[tuple[float, float]]:
+    """Sub-pixel rows and sizes of the colour steps in a (smoothed) row signal, each step
+    read between the rows ``half`` either side (:func:`_step_strength`)."""
+    d = _step_strength(sm, half)
     peaks = []
     for i in np.flatnonzero((d[1:-1] >= d[:-2]) & (d[1:-1] > d[2:]) & (d[1:-1] > min_step)) + 1:
         peaks.append((float(i + _vertex(d[i - 1], d[i], d[i + 1])), float(d[i])))
@@ -255,17 +261,33 @@ def _line_sides(steps: list[tuple[float, float]], sig: np.ndarray) -> list[bool]
 def _side_steps(img, x0, x1, min_step):
     """Steps of one margin strip: row, colour step vector, local tilt (deg), straightness,
     size, the colours above and below, and whether it is a side of a thin line
-    (:func:`_line_sides`)."""
+    (:func:`_line_sides`). Sharp steps, and soft ones that the sharp reading does not see
+    (a band boundary out of focus, spread over several rows: the back edge of a table seen
+    from near its front), read over :data:`SOFT_HALF` rows either side."""
     sig = cv2.GaussianBlur(_strip_signal(img, x0, x1), (1, 0), 1.2).reshape(img.shape[0], -1)
-    thirds = np.linspace(x0, x1, 4).astype(int)
-    subs = [_step_strength(cv2.GaussianBlur(_strip_signal(img, a, max(a + 1, b)), (1, 0),
-                                            1.2).reshape(img.shape[0], -1))
-            for a, b in zip(thirds[:-1], thirds[1:], strict=True)]
-    cx = 0.5 * (thirds[:-1] + thirds[1:])
+    n = sig.shape[0]
+    sharp = [p for p in _steps(sig, min_step) if 4 <= p[0] <= n - 5]  # (not the frame)
+    soft = [p for p in _steps(sig, min_step, SOFT_HALF)
+            if 2 * SOFT_HALF <= p[0] <= n - 1 - 2 * SOFT_HALF
+            and all(abs(p[0] - q[0]) > 2 * SOFT_HALF for q in sharp)]
+    steps = [(*p, line, 2) for p, line in zip(sharp, _line_sides(sharp, sig), strict=True)]
+    return (_read_steps(img, x0, x1, sig, steps)
+            + _read_steps(img, x0, x1, sig, [(*p, False, SOFT_HALF) for p in soft]))
+
+
+def _read_steps(img, x0, x1, sig, steps):
+    """The steps ``(row, size, line, half)`` of a strip's row signal ``sig`` that cross the
+    strip straight and bound two uniform bands, as :func:`_side_steps` returns them."""
     n = sig.shape[0]
     out = []
-    steps = [p for p in _steps(sig, min_step) if 4 <= p[0] <= n - 5]  # (not the frame)
-    steps = [(*p, line) for p, line in zip(steps, _line_sides(steps, sig), strict=True)]
+    if not steps:
+        return out
+    half = steps[0][3]
+    thirds = np.linspace(x0, x1, 4).astype(int)
+    subs = [_step_strength(cv2.GaussianBlur(_strip_signal(img, a, max(a + 1, b)), (1, 0),
+                                            1.2).reshape(n, -1), half)
+            for a, b in zip(thirds[:-1], thirds[1:], strict=True)]
+    cx = 0.5 * (thirds[:-1] + thirds[1:])
     cxm = cx - cx.mean()
     # How much each row varies across the strip (a wall, a table top, its face are uniform
     # along the rows at this scale; a checked cloth or wood grain is not).
@@ -273,24 +295,26 @@ def _side_steps(img, x0, x1, min_step):
     across = np.linalg.norm(strip.reshape(n, x1 - x0, -1).std(axis=1), axis=1)
     # (the strongest steps, band boundaries before lines: the grout of a tiled wall steps
     # more than the wall's foot)
-    for y, size, line in sorted(steps, key=lambda p: (p[2], -p[1]))[:16]:
+    for y, size, line, _ in sorted(steps, key=lambda p: (p[2], -p[1]))[:16]:
         # (a band boundary steps as much in each third of the strip; a flank or a shadow's
         # edge crossing part of it steps in one third only, and the others' strongest
         # change near that row is noise, at any row: not a sign of a straight edge)
-        ys = [_step_at(sub, y, 0.5 * size) for sub in subs]
+        ys = [_step_at(sub, y, 0.5 * size, reach=half + 1) for sub in subs]
         if any(v is None for v in ys):
             continue
         ys = np.asarray(ys)
         slope = float(np.dot(cxm, ys - ys.mean()) / np.dot(cxm, cxm))
+        # (its departure from a straight line, in units of the sharp reading's: a soft step's
+        # rows scatter with its spread)
         resid = float(np.abs(ys - ys.mean() - slope * cxm).max())
         fit = (slope,)
-        above, below = slice(max(0, int(y) - 6), max(1, int(y) - 1)), slice(
-            min(n - 1, int(y) + 2), min(n, int(y) + 7))
+        above, below = slice(max(0, int(y) - 3 * half), max(1, int(y) - half + 1)), slice(
+            min(n - 1, int(y) + half), min(n, int(y) + 3 * half + 1))
         a, b = sig[above].mean(axis=0), sig[below].mean(axis=0)
         if min(across[above].mean(), across[below].mean()) > 0.3 * np.linalg.norm(b - a):
             continue  # a line inside a pattern, not the boundary of two bands
-        out.append((y, b - a, float(np.degrees(np.arctan(fit[0]))), resid, size, a, b,
-                    line))
+        out.append((y, b - a, float(np.degrees(np.arctan(fit[0]))), resid / (half / 2), size,
+                    a, b, line))
     return out
 
 
