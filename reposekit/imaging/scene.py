@@ -270,19 +270,19 @@ def _side_steps(img, x0, x1, min_step):
     soft = [p for p in _steps(sig, min_step, SOFT_HALF)
             if 2 * SOFT_HALF <= p[0] <= n - 1 - 2 * SOFT_HALF
             and all(abs(p[0] - q[0]) > 2 * SOFT_HALF for q in sharp)]
-    steps = [(*p, line, 2) for p, line in zip(sharp, _line_sides(sharp, sig), strict=True)]
-    return (_read_steps(img, x0, x1, sig, steps)
-            + _read_steps(img, x0, x1, sig, [(*p, False, SOFT_HALF) for p in soft]))
+    sharp = [(*p, line) for p, line in zip(sharp, _line_sides(sharp, sig), strict=True)]
+    return (_read_steps(img, x0, x1, sig, sharp, 2)
+            + _read_steps(img, x0, x1, sig, [(*p, False) for p in soft], SOFT_HALF))
 
 
-def _read_steps(img, x0, x1, sig, steps):
-    """The steps ``(row, size, line, half)`` of a strip's row signal ``sig`` that cross the
-    strip straight and bound two uniform bands, as :func:`_side_steps` returns them."""
+def _read_steps(img, x0, x1, sig, steps, half: int):
+    """Those of the steps ``(row, size, line)`` of a strip's row signal ``sig``, read over
+    ``half`` rows either side, that cross the strip straight and bound two uniform bands,
+    as :func:`_side_steps` returns them."""
     n = sig.shape[0]
     out = []
     if not steps:
         return out
-    half = steps[0][3]
     thirds = np.linspace(x0, x1, 4).astype(int)
     subs = [_step_strength(cv2.GaussianBlur(_strip_signal(img, a, max(a + 1, b)), (1, 0),
                                             1.2).reshape(n, -1), half)
@@ -295,7 +295,7 @@ def _read_steps(img, x0, x1, sig, steps):
     across = np.linalg.norm(strip.reshape(n, x1 - x0, -1).std(axis=1), axis=1)
     # (the strongest steps, band boundaries before lines: the grout of a tiled wall steps
     # more than the wall's foot)
-    for y, size, line, _ in sorted(steps, key=lambda p: (p[2], -p[1]))[:16]:
+    for y, size, line in sorted(steps, key=lambda p: (p[2], -p[1]))[:16]:
         # (a band boundary steps as much in each third of the strip; a flank or a shadow's
         # edge crossing part of it steps in one third only, and the others' strongest
         # change near that row is noise, at any row: not a sign of a straight edge)
@@ -306,15 +306,15 @@ def _read_steps(img, x0, x1, sig, steps):
         slope = float(np.dot(cxm, ys - ys.mean()) / np.dot(cxm, cxm))
         # (its departure from a straight line, in units of the sharp reading's: a soft step's
         # rows scatter with its spread)
-        resid = float(np.abs(ys - ys.mean() - slope * cxm).max())
+        resid = float(np.abs(ys - ys.mean() - slope * cxm).max()) / (half / 2)
         fit = (slope,)
         above, below = slice(max(0, int(y) - 3 * half), max(1, int(y) - half + 1)), slice(
             min(n - 1, int(y) + half), min(n, int(y) + 3 * half + 1))
         a, b = sig[above].mean(axis=0), sig[below].mean(axis=0)
         if min(across[above].mean(), across[below].mean()) > 0.3 * np.linalg.norm(b - a):
             continue  # a line inside a pattern, not the boundary of two bands
-        out.append((y, b - a, float(np.degrees(np.arctan(fit[0]))), resid / (half / 2), size,
-                    a, b, line))
+        out.append((y, b - a, float(np.degrees(np.arctan(fit[0]))), resid, size, a, b,
+                    line))
     return out
 
 
