@@ -884,3 +884,21 @@ def test_a_band_boundary_out_of_focus_is_still_a_level_edge(monkeypatch):
     monkeypatch.setattr(scene, "SOFT_HALF", 2)
     rows = [e.y_left for e in level_edges(img) if not e.line]
     assert len(rows) == 2 and np.allclose(rows, [499.5, 539.5], atol=1.0), rows
+
+
+def test_an_edge_bounding_bands_that_looks_a_line_in_the_narrower_strips_still_bounds_them(
+        load_benchmark, monkeypatch):
+    # Independent scene 3064: a heap framed wide, its toe in the right margin strip, is read
+    # again in the narrower strips. There the table's front edge, its highlight between a top
+    # and a face of one colour, looks a thin line: counted so, the narrower strips had a band
+    # fewer than the wider ones and were not read ("reaches into the picture's margins").
+    # An edge that bounds bands in the wider strips bounds them in the narrower ones too.
+    from reposekit.imaging import pipeline
+
+    rgb, truth = _independent_scene(load_benchmark, 3064)
+    m = measure(rgb)
+    _assert_both_flanks_within(m, truth, 0.3)
+    assert any("narrower strips" in w for w in m.warnings)
+    monkeypatch.setattr(pipeline, "_same_edge", lambda e, other, tol=3.0: False)
+    before = measure(rgb)
+    assert not before.ok and "reaches into the picture's margins" in before.error

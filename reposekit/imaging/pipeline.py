@@ -326,7 +326,7 @@ def _measure_into(m: Measurement, img: np.ndarray, decode_factor: float, o: dict
     # its equal darkening of every channel, the bands still model what surrounds the heap,
     # where a threshold splits the picture at its strongest contrast.)
     is_scene = len(bands) >= 2 and o["base"] == "auto"
-    scene_args = (color, bounds, lines, o, limits, px, x_off, y_off)
+    scene_args = (color, edges, lines, o, limits, px, x_off, y_off)
     if is_scene:
         # Bands across the picture (wall, table top, its front, a cloth below): find the
         # heap as what stands on the table and differs from the bands.
@@ -384,6 +384,13 @@ def _band_boundaries(edges: list) -> list:
     return [e for e in edges if not e.line]
 
 
+def _same_edge(e, other, tol: float = 3.0) -> bool:
+    """Whether level edge ``e`` runs within ``tol`` px of ``other`` at both its ends (the
+    same edge read in other strips)."""
+    return bool(abs(e.y_left - other.y_at(e.x_left)) <= tol
+                and abs(e.y_right - other.y_at(e.x_right)) <= tol)
+
+
 def _toes_clear_of_margins(r: _Reading, width: int) -> bool:
     """Both toes of reading ``r``'s heap lie between the picture's margin strips (where a
     reading as a heap on a table reads the bands beside it)."""
@@ -412,19 +419,22 @@ def _try_scene(m: Measurement, color, edges, lines, o, limits, px, x_off, y_off)
     the reason it failed (None when ``m`` was filled).
     """
     first = None
+    # (the bands are between the edges that bound them, not the thin lines across one)
+    bounds = _band_boundaries(edges)
     # Where the heap or its shadow reaches into the margin strips, the bands are read again
     # in narrower strips nearer the picture's sides.
     for strip in (STRIP, NARROW_STRIP):
         if strip is NARROW_STRIP:
             # (the table's edges read there too: the heap's toe in the wider strips moves
-            # the steps seen in them)
-            narrow_lines, narrow_edges = level_lines(
-                level_edges(color, limits["max_roll_deg"], strip))
-            narrow_edges = _band_boundaries(narrow_edges)
-            if len(narrow_edges) < len(edges):
+            # the steps seen in them; an edge bounding bands in the wider strips may look a
+            # line in the narrower ones, a table's front edge with its highlight)
+            lines, narrow = level_lines(level_edges(color, limits["max_roll_deg"], strip))
+            narrow = [e for e in narrow
+                      if not e.line or any(_same_edge(e, b) for b in bounds)]
+            if len(narrow) < len(bounds):
                 break  # (not the same bands)
-            lines, edges = narrow_lines, narrow_edges
-        classes = segment_scene(color, edges, lines, strip=strip)
+            bounds = narrow
+        classes = segment_scene(color, bounds, lines, strip=strip)
         # The heap with whatever the cleaning joined to it; where that cannot be read and
         # the heap's mask had parts apart (an object standing beside the heap, its gap
         # closed by the cleaning), the largest part alone.
@@ -436,7 +446,7 @@ def _try_scene(m: Measurement, color, edges, lines, o, limits, px, x_off, y_off)
             trial = _unread(m)
             reading = None
             try:
-                reading = _read_scene(color, edges, lines, o, limits, px, classes, mask)
+                reading = _read_scene(color, bounds, lines, o, limits, px, classes, mask)
                 if strip is NARROW_STRIP:
                     (a, b), (c, d) = STRIP[0], NARROW_STRIP[0]
                     reading.warnings.append(
