@@ -271,28 +271,30 @@ def _side_steps(img, x0, x1, min_step):
             if 2 * SOFT_HALF <= p[0] <= n - 1 - 2 * SOFT_HALF
             and all(abs(p[0] - q[0]) > 2 * SOFT_HALF for q in sharp)]
     sharp = [(*p, line) for p, line in zip(sharp, _line_sides(sharp, sig), strict=True)]
-    return (_read_steps(img, x0, x1, sig, sharp, 2)
-            + _read_steps(img, x0, x1, sig, [(*p, False) for p in soft], SOFT_HALF))
+    # The strip's thirds, each one's row signal (a straight edge steps in all three), and
+    # how much each row varies across the strip (a wall, a table top, its face are uniform
+    # along the rows at this scale; a checked cloth or wood grain is not).
+    thirds = np.linspace(x0, x1, 4).astype(int)
+    parts = [cv2.GaussianBlur(_strip_signal(img, a, max(a + 1, b)), (1, 0), 1.2).reshape(n, -1)
+             for a, b in zip(thirds[:-1], thirds[1:], strict=True)]
+    strip = cv2.GaussianBlur(np.ascontiguousarray(img[:, x0:x1]).astype(np.float32), (0, 0), 1.2)
+    across = np.linalg.norm(strip.reshape(n, x1 - x0, -1).std(axis=1), axis=1)
+    cx = 0.5 * (thirds[:-1] + thirds[1:])
+    return (_read_steps(sig, parts, cx, across, sharp, 2)
+            + _read_steps(sig, parts, cx, across, [(*p, False) for p in soft], SOFT_HALF))
 
 
-def _read_steps(img, x0, x1, sig, steps, half: int):
+def _read_steps(sig, parts, cx, across, steps, half: int):
     """Those of the steps ``(row, size, line)`` of a strip's row signal ``sig``, read over
-    ``half`` rows either side, that cross the strip straight and bound two uniform bands,
-    as :func:`_side_steps` returns them."""
+    ``half`` rows either side, that cross the strip straight (the row signals ``parts`` of
+    its thirds, centred at columns ``cx``) and bound two uniform bands (``across``: each
+    row's variation across the strip), as :func:`_side_steps` returns them."""
     n = sig.shape[0]
     out = []
     if not steps:
         return out
-    thirds = np.linspace(x0, x1, 4).astype(int)
-    subs = [_step_strength(cv2.GaussianBlur(_strip_signal(img, a, max(a + 1, b)), (1, 0),
-                                            1.2).reshape(n, -1), half)
-            for a, b in zip(thirds[:-1], thirds[1:], strict=True)]
-    cx = 0.5 * (thirds[:-1] + thirds[1:])
+    subs = [_step_strength(part, half) for part in parts]
     cxm = cx - cx.mean()
-    # How much each row varies across the strip (a wall, a table top, its face are uniform
-    # along the rows at this scale; a checked cloth or wood grain is not).
-    strip = cv2.GaussianBlur(np.ascontiguousarray(img[:, x0:x1]).astype(np.float32), (0, 0), 1.2)
-    across = np.linalg.norm(strip.reshape(n, x1 - x0, -1).std(axis=1), axis=1)
     # (the strongest steps, band boundaries before lines: the grout of a tiled wall steps
     # more than the wall's foot)
     for y, size, line in sorted(steps, key=lambda p: (p[2], -p[1]))[:16]:
@@ -307,14 +309,12 @@ def _read_steps(img, x0, x1, sig, steps, half: int):
         # (its departure from a straight line, in units of the sharp reading's: a soft step's
         # rows scatter with its spread)
         resid = float(np.abs(ys - ys.mean() - slope * cxm).max()) / (half / 2)
-        fit = (slope,)
         above, below = slice(max(0, int(y) - 3 * half), max(1, int(y) - half + 1)), slice(
             min(n - 1, int(y) + half), min(n, int(y) + 3 * half + 1))
         a, b = sig[above].mean(axis=0), sig[below].mean(axis=0)
         if min(across[above].mean(), across[below].mean()) > 0.3 * np.linalg.norm(b - a):
             continue  # a line inside a pattern, not the boundary of two bands
-        out.append((y, b - a, float(np.degrees(np.arctan(fit[0]))), resid, size, a, b,
-                    line))
+        out.append((y, b - a, float(np.degrees(np.arctan(slope))), resid, size, a, b, line))
     return out
 
 
@@ -791,14 +791,14 @@ def segment_scene(img: np.ndarray, edges: list[LevelEdge], level: float | LevelL
     shadow = np.zeros((h, w), bool)
     if sm.shape[2] == 3:
         k, chroma = _gray_ratio(sm, model)
-        shadow = (differs & (k < 0.97) & (chroma < 0.035) & ~rough & (label == 1)
-                  & (tex_ratio <= SHADOW_MAX_TEXTURE * k))
+        # (differing from the table by its light alone: by one ratio in every channel)
+        light = differs & (chroma < 0.035) & ~rough & (label == 1)
+        shadow = light & (k < 0.97) & (tex_ratio <= SHADOW_MAX_TEXTURE * k)
         # More light on the table than the margins' line carries (a lamp's pool, a patch
-        # the light field's smooth fit leaves): brighter by one ratio in every channel,
-        # its texture raised by that ratio and no more (seeds add their own).
-        lit = (differs & (k > 1.0) & (k < 1.0 + GAIN_MAX) & (chroma < 0.035) & ~rough
-               & (label == 1) & (tex_ratio <= LIT_MAX_TEXTURE * k))
-        differs &= ~lit
+        # the light field's smooth fit leaves): its texture raised by that ratio and no
+        # more (seeds add their own).
+        differs &= ~(light & (k > 1.0) & (k < 1.0 + GAIN_MAX)
+                     & (tex_ratio <= LIT_MAX_TEXTURE * k))
     heap = differs & ~shadow
     # Thin horizontal slivers along a band boundary beside the heap (its colour blurred
     # into a strong edge) are not heap: open with a vertical line about three grains tall
