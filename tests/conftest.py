@@ -11,6 +11,23 @@ REPO = Path(__file__).resolve().parents[1]
 SHARED = REPO.parent / "shared"
 
 
+def pytest_sessionstart(session):
+    """One JIT warm-up for the whole session, before pytest-xdist starts its workers (its own
+    ``pytest_sessionstart`` runs last): a tiny heap simulated and rendered compiles the
+    engine's and the renderer's kernels into numba's cache (``cache=True``), about 45 s on a
+    clean clone. Without it each worker and each process of a test's executor that reaches
+    the engine first compiles them again, several at once on CI's two cores; with it they
+    load them (about 1.5 s). Skipped in the workers: the controller has done it."""
+    if hasattr(session.config, "workerinput"):
+        return
+    from reposekit.render import render_heap
+    from reposekit.virtual import scenarios
+
+    run = scenarios.reduced_cylinder_lift(seed=0, count=30, settle_time=0.01,
+                                          lift_distance=0.002, final_settle=0.01).run()
+    render_heap(run.positions, run.radii, run.body, floor_z=0.0, width=200, height=140)
+
+
 def pytest_collection_modifyitems(session, config, items):
     """The longest files first. ``make test`` runs pytest-xdist a file per worker at a time,
     in this order (``--no-loadscope-reorder``): the long ones start at once and the short
