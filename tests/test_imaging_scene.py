@@ -902,3 +902,69 @@ def test_an_edge_bounding_bands_that_looks_a_line_in_the_narrower_strips_still_b
     monkeypatch.setattr(pipeline, "_same_edge", lambda e, other, tol=3.0: False)
     before = measure(rgb)
     assert not before.ok and "reaches into the picture's margins" in before.error
+
+
+@pytest.mark.parametrize("seed, side", [(67, "left"), (111, "right")])
+def test_an_outline_shifted_where_the_flank_crosses_the_back_edge_is_fitted_as_one_line(
+        load_benchmark, monkeypatch, seed, side):
+    # Independent scenes 67 (cork) and 111 (wood): the flank is traced against the wall above
+    # the table's back edge and the table below it, its outline 2.6-3.8 px further in on the
+    # table (its rim grains blend with cork and wood). One line through both turned towards
+    # the shift: that flank was read 0.98 and 0.76 deg steep.
+    from reposekit.imaging import pipeline
+
+    rgb, truth = _independent_scene(load_benchmark, seed)
+    m = measure(rgb)
+    _assert_both_flanks_within(m, truth, 0.3)
+    # (recorded: the outline on the table lay 2.6-3.8 px further in, and was moved out)
+    assert 2.0 < abs(m.flanks[side].to_dict()["band_shift_px"]) < 5.0
+    monkeypatch.setattr(pipeline, "MIN_BAND_PART", 1.1)  # (no band holds 110 % of a window)
+    before = measure(rgb)
+    assert getattr(before, f"{side}_deg") - truth[f"{side}_deg"] > 0.6, before.summary()
+
+
+def test_no_shift_is_read_into_an_outline_only_wiggling_across_the_back_edge(measure_scenes,
+                                                                             monkeypatch):
+    # Shadow scene 0: across the back edge its left flank's outline moves by 0.27 grain, 4
+    # standard errors, but one line through it lies on the drawn outline (0.09 deg). Shifted
+    # by gates as loose as 3 standard errors with no floor in grains, it was 0.56 deg off.
+    from reposekit.imaging import pipeline
+
+    ((truth, m),) = measure_scenes("shadow", [0])
+    assert abs(m.left_deg - truth["left_outline_deg"]) < 0.2, m.summary()
+    monkeypatch.setattr(pipeline, "MIN_SHIFT_T", 3.0)
+    monkeypatch.setattr(pipeline, "MIN_SHIFT_GRAINS", 0.0)
+    ((_, loose),) = measure_scenes("shadow", [0])
+    assert abs(loose.left_deg - truth["left_outline_deg"]) > 0.4, loose.summary()
+
+
+def test_a_shift_across_the_back_edge_does_not_make_a_scattered_outline_pass():
+    # Bench scene 1146: a heap close to the table's colour, its left outline shallow on both
+    # sides of the back edge (28 deg for 30.3) and scattered: refused for its standard error.
+    # Shifted onto one line, its scatter fell under the gate's 0.4 deg, and it was reported
+    # 2.0 deg off with ok: true; the outline as traced still sets the standard error's floor.
+    from reposekit.synth_scenes import random_scene, scene_photo
+
+    sc = scene_photo(**random_scene(1146, "bench"))
+    m = measure(sc.image[:, :, ::-1])
+    assert m.left_deg is None, m.summary()
+    said = m.refused_flanks.get("left", "") if m.ok else m.error
+    assert "uncertain by" in said, said
+
+
+def test_a_dent_of_the_outline_beside_the_back_edge_is_no_shift(monkeypatch):
+    # Bench scene 20146 (drawn after the shift was written): its right flank's outline dents
+    # in by up to 5 px just above the table's back edge. Fitted as two parallel lines the
+    # dent looked a 4 px shift between wall and table (6.6 standard errors, the two parts'
+    # slopes within 1.4 of theirs), and the flank was read 1.9 deg shallow; one line through
+    # the outline so shifted scatters more than through it as traced, so it is not shifted.
+    from reposekit.imaging import pipeline
+    from reposekit.synth_scenes import random_scene, scene_photo
+
+    sc = scene_photo(**random_scene(20146, "bench"))
+    m = measure(sc.image[:, :, ::-1])
+    assert m.ok and abs(m.right_deg - sc.truth["right_deg"]) < 0.3, m.summary()
+    assert m.flanks["right"].band_shift_px == 0.0
+    monkeypatch.setattr(pipeline, "MAX_SHIFTED_RMS", np.inf)
+    shifted = measure(sc.image[:, :, ::-1])
+    assert sc.truth["right_deg"] - shifted.right_deg > 1.5, shifted.summary()

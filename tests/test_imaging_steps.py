@@ -14,7 +14,13 @@ from reposekit.imaging import Measurement, measure
 from reposekit.imaging.baseline import detect_base
 from reposekit.imaging.binarize import binarize, parse_threshold
 from reposekit.imaging.contour import clean_mask, fill_holes, select_heap, upper_profile
-from reposekit.imaging.fit import autocorr_time, line_clear_of_excursions, ransac_line, robust_line
+from reposekit.imaging.fit import (
+    autocorr_time,
+    line_clear_of_excursions,
+    part_offsets,
+    ransac_line,
+    robust_line,
+)
 from reposekit.imaging.flanks import find_flanks
 from reposekit.imaging.load import ImageError, header_size, load_image
 from reposekit.imaging.perspective import order_quad, rectify
@@ -56,6 +62,35 @@ def test_angle_standard_error_matches_scatter():
         angles.append(f.angle_deg)
         ses.append(f.se_deg)
     assert np.std(angles) == pytest.approx(np.mean(ses), rel=0.2)
+
+
+def test_parallel_lines_one_per_part_recover_the_shift_and_the_slope():
+    # A 25 deg line whose last 40 % is 3 px lower (an outline further in on the table than
+    # against the wall), 1 px noise, a grain standing proud: the common slope is the line's,
+    # the offset is the shift, and over many draws both standard errors match the scatter.
+    rng = np.random.default_rng(4)
+    u = np.arange(200.0)
+    part = (u >= 120).astype(int)
+    slope = np.tan(np.radians(25.0))
+    angles, ses, offs, off_ses = [], [], [], []
+    for _ in range(200):
+        v = slope * u - 3.0 * part + rng.normal(0, 1.0, u.size)
+        v[rng.integers(200)] += 8.0
+        off, off_se, se = part_offsets(u, v, part)
+        # (the slope as the pipeline reads it: one line with each part's offset taken off)
+        angles.append(robust_line(u, v - off[part]).angle_deg)
+        offs.append(off[1])
+        off_ses.append(off_se[1])
+        ses.append(se)
+        assert off[0] == 0.0
+    assert np.mean(offs) == pytest.approx(-3.0, abs=0.05)
+    assert np.std(offs) == pytest.approx(np.mean(off_ses), rel=0.25)
+    assert np.mean(angles) == pytest.approx(25.0, abs=0.02)
+    assert np.std(angles) == pytest.approx(np.mean(ses), rel=0.25)
+    # one line through the shifted points turns by about a degree; a line without the
+    # shift is surer than the parts' common slope (each part's intercept is free)
+    assert robust_line(u, slope * u - 3.0 * part).angle_deg - 25.0 < -0.5
+    assert np.mean(ses) > 1.2 * robust_line(u, slope * u + rng.normal(0, 1.0, u.size)).se_deg
 
 
 def test_standard_error_accounts_for_correlated_residuals():

@@ -10,6 +10,9 @@ weight (Maronna, Martin & Yohai, *Robust Statistics*, 2006, ch. 4).
 Neighbouring profile points are not independent (one grain spans several columns),
 so the standard error of the angle is inflated by the integrated autocorrelation
 time of the residuals rather than reported as if every column were a new sample.
+
+A flank traced against two backgrounds may be one line shifted between them:
+:func:`part_offsets` fits parallel lines, one intercept per part.
 """
 
 from __future__ import annotations
@@ -18,7 +21,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["LineFit", "robust_line", "line_clear_of_excursions", "ransac_line", "autocorr_time"]
+__all__ = ["LineFit", "robust_line", "line_clear_of_excursions", "ransac_line", "autocorr_time",
+           "part_offsets"]
 
 _MAD_TO_SIGMA = 1.4826
 
@@ -86,6 +90,14 @@ def _scale(r, w=None):
     return max(float(s), 1e-6)
 
 
+def _weights(kind: str, z: np.ndarray) -> np.ndarray:
+    """IRLS weights of residuals ``z`` in units of the tuning constant times the scale:
+    Huber's (1 within, 1 / z beyond) or Tukey's biweight ((1 - z^2)^2 within, 0 beyond)."""
+    if kind == "huber":
+        return np.where(z <= 1, 1.0, 1.0 / np.maximum(z, 1e-12))
+    return np.where(z < 1, (1 - z * z) ** 2, 0.0)
+
+
 def autocorr_time(r: np.ndarray, max_lag: int | None = None) -> float:
     """Integrated autocorrelation time ``1 + 2 sum rho_k`` of a residual sequence.
 
@@ -149,11 +161,7 @@ def robust_line(u, v, *, loss: str = "tukey", c: float | None = None,
         for _ in range(max_iter):
             r = v - (a + b * u)
             s = _scale(r, w if kind == "tukey" else None)
-            z = np.abs(r) / (k * s)
-            if kind == "huber":
-                w_new = np.where(z <= 1, 1.0, 1.0 / np.maximum(z, 1e-12))
-            else:
-                w_new = np.where(z < 1, (1 - z * z) ** 2, 0.0)
+            w_new = _weights(kind, np.abs(r) / (k * s))
             if w_new.sum() < 3 or np.count_nonzero(w_new) < 3:
                 break
             a_new, b_new = _wls(u, v, w_new, through)
@@ -237,6 +245,69 @@ def line_clear_of_excursions(u, v, depart: float, run: int, *, max_left_out: flo
         inlier[~out] = fit.inlier
         fit.inlier, fit.n, fit.left_out = inlier, int(u.size), out
     return fit
+
+
+def part_offsets(u, v, part, *, c: float = 4.685, max_iter: int = 60
+                 ) -> tuple[np.ndarray, np.ndarray, float]:
+    """Parallel lines, one per part: ``v = a[part] + b u``, a slope common to all parts.
+
+    A flank traced against two backgrounds (the wall above the table's back edge, the
+    table below it) is one straight line, but its outline may be placed a little apart on
+    each (its outermost grains stand out against one and not the other): the same line,
+    shifted. A single line through both then turns towards the shift, by a degree where
+    the shift is a few pixels. Fitting one intercept per part reads the slope from within
+    each part alone. Huber iterations from least squares, then Tukey's biweight, as
+    :func:`robust_line`.
+
+    Parameters
+    ----------
+    u, v : array_like, shape (n,)
+        Points ordered along ``u``.
+    part : array_like of int, shape (n,)
+        Each point's part, 0 to ``k - 1``; each must hold at least two points.
+
+    Returns
+    -------
+    (offsets, offsets_se, se_deg)
+        ``a[part] - a[0]`` for every part (``offsets[0] == 0``) and their standard errors,
+        and the standard error of the common slope's angle (deg), larger than one line's
+        because each part's offset is free (both autocorrelation-corrected).
+    """
+    u = np.asarray(u, dtype=float)
+    v = np.asarray(v, dtype=float)
+    part = np.asarray(part, dtype=int)
+    k = int(part.max()) + 1
+    X = np.column_stack([u] + [(part == j).astype(float) for j in range(k)])
+    w = np.ones(u.size)
+
+    def solve(w):
+        sw = np.sqrt(w)
+        return np.linalg.lstsq(X * sw[:, None], v * sw, rcond=None)[0]
+
+    beta = solve(w)
+    for kind, kk in (("huber", 1.345), ("tukey", c)):
+        for _ in range(max_iter):
+            r = v - X @ beta
+            w_new = _weights(kind, np.abs(r) / (kk * _scale(r, w if kind == "tukey" else None)))
+            if any(np.count_nonzero(w_new[part == j]) < 2 for j in range(k)):
+                break
+            new = solve(w_new)
+            done = np.allclose(new, beta, rtol=1e-8, atol=1e-6)
+            beta, w = new, w_new
+            if done:
+                break
+    keep = w > 0
+    r = v - X @ beta
+    tau = autocorr_time(r[keep])
+    # The slope's variance from the weighted normal equations, inflated by tau.
+    sigma2 = float((w * r * r).sum()) / max(float(w.sum()) - (k + 1), 1.0)
+    cov = np.linalg.pinv((X * w[:, None]).T @ X) * sigma2 * tau
+    b = float(beta[0])
+    se_deg = float(np.degrees(np.sqrt(max(cov[0, 0], 0.0)) / (1.0 + b * b)))
+    # var(a_j - a_0) = var a_j + var a_0 - 2 cov(a_j, a_0)
+    d = np.diag(cov)[1:]
+    se_off = np.sqrt(np.maximum(d + d[0] - 2.0 * cov[1:, 1], 0.0))
+    return beta[1:] - beta[1], se_off, se_deg
 
 
 def ransac_line(u, v, threshold: float, *, n_iter: int = 200, seed: int = 0,

@@ -54,6 +54,11 @@ class Flank:
         The profile of this side runs to the image border.
     toe_cut : bool
         The image border cuts the flank low down (below 15 % of its height).
+    shift : ndarray or None
+        Where the outline against each band behind it was shifted onto one line, each
+        point's shift (taken off ``v``); None otherwise.
+    shift_se_deg : float
+        The standard error of the bands' common slope (deg) where shifted, 0 otherwise.
     """
 
     side: str
@@ -65,6 +70,8 @@ class Flank:
     apex_v: float
     at_border: bool = False
     toe_cut: bool = False
+    shift: np.ndarray | None = field(default=None, repr=False)
+    shift_se_deg: float = 0.0
 
     @property
     def toe_u(self) -> float:

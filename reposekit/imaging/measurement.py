@@ -66,6 +66,10 @@ class FlankResult:
     #: How far the outline steps up from the table and wall, in their noise (the median over
     #: the fitted window; bench scenes only): a few units only, the heap barely stands out.
     edge_step: float | None = None
+    #: Where the flank crosses the table's back edge and its outline lay apart against the
+    #: wall and the table, the shift taken off one of them to fit one line (image pixels,
+    #: signed: positive moved up); 0 where none was.
+    band_shift_px: float = 0.0
 
     def to_dict(self) -> dict:
         d = dict(self.__dict__)

@@ -17,7 +17,7 @@ from .annotations import drawn_over_slope
 from .baseline import BaseError, BaseLine, detect_base
 from .binarize import binarize, parse_threshold
 from .contour import clean_mask, select_heap, upper_profile
-from .fit import line_clear_of_excursions, robust_line
+from .fit import line_clear_of_excursions, part_offsets, robust_line
 from .flanks import EndsHighError, Flank, FlankError, departure_toe, find_flanks
 from .load import ImageError, load_image, to_gray
 from .measurement import FlankResult, Measurement, Segment
@@ -887,6 +887,7 @@ def _finish(m: Measurement, r: _Reading, o, limits, px, x_off, y_off) -> None:
         fl = getattr(split, side)
         if fl is None:
             continue
+        fl = _shifted_to_one_line(fl, r, o, limits)
         res, reason, warns, left_out[side] = _fit_flank(fl, r.fit_range, o, limits, height,
                                                          px, to_img, r.grain_px)
         m.warnings += warns
@@ -1193,6 +1194,80 @@ def _add_contrast_floor(flanks: dict, split, r: _Reading) -> None:
         res.se_deg = float(np.hypot(res.se_deg, contrast_floor_deg(res.edge_step)))
 
 
+#: A flank seen against two bands (the wall above the table's back edge, the table below
+#: it) has its outline on each moved onto one line (:func:`_shifted_to_one_line`) where each
+#: holds this share of its fitted window's points at least.
+MIN_BAND_PART = 0.1
+#: ... and where the shift between them is this many standard errors at least.
+MIN_SHIFT_T = 5.0
+#: ... and of this many grains at least.
+MIN_SHIFT_GRAINS = 0.25
+#: ... and where each band's outline, fitted alone, has a slope as certain as this (deg)
+#: and the slopes agree within this many of their joint standard errors.
+MAX_PART_SE_DEG = 0.75
+MAX_PART_Z = 1.5
+#: ... and where one line through the outline so shifted scatters this much at most of one
+#: line's through the outline as traced (rms).
+MAX_SHIFTED_RMS = 0.8
+
+
+def _shifted_to_one_line(fl: Flank, r: _Reading, o, limits) -> Flank:
+    """The flank with its outline against each band shifted onto the line of the rest.
+
+    A flank crossing the table's back edge is traced against the wall above it and the
+    table below it, and its outline may lie a grain apart on the two: its rim grains
+    stand out against one and not the other (a shaded flank against wood). One straight
+    line through both then turns towards the shift, up to a degree. The offsets of
+    parallel lines, one per band (:func:`reposekit.imaging.fit.part_offsets`), are
+    taken off each band's points (``shift``); the flank's standard error is then at
+    least that of the common slope and that of one line through the outline as traced
+    (:func:`_fit_flank`). Unchanged where the reading found no band boundaries, where fewer
+    than two bands hold :data:`MIN_BAND_PART` of the window's points each, where no band's
+    shift is :data:`MIN_SHIFT_T` standard errors and :data:`MIN_SHIFT_GRAINS` from the
+    others', where the bands' outlines fitted alone are not straight lines of one slope
+    (:data:`MAX_PART_SE_DEG`, :data:`MAX_PART_Z`), or where the outline shifted is not
+    closer to one line than as traced (:data:`MAX_SHIFTED_RMS`)."""
+    edges = r.scene.get("edges") if r.scene else None
+    if not edges:
+        return fl
+    xi, yi = r.base.to_image(fl.u, fl.v)
+    band = np.sum([np.asarray(yi) > e.y_at(xi) for e in edges], axis=0)
+    sel = fl.window(*_window(fl, r.fit_range, o, limits))
+    parts, counts = np.unique(band[sel], return_counts=True)
+    big = parts[counts >= max(MIN_BAND_PART * sel.sum(), 10)]
+    if big.size < 2:
+        return fl
+    use = sel & np.isin(band, big)
+    code = np.searchsorted(big, band[use])
+    u, v = fl.u[use], fl.v[use]
+    offsets, offsets_se, se_deg = part_offsets(u, v, code)
+    shift_px = float(np.max(np.abs(offsets)))
+    if (shift_px < MIN_SHIFT_GRAINS * (r.grain_px or 0.0)
+            or not np.any(np.abs(offsets) > MIN_SHIFT_T * offsets_se)):
+        return fl  # (no shift told from the outline's grain-scale wiggle)
+    # Each band's outline a straight line of the same slope, told within the band alone:
+    # otherwise the shift is the outline bending (a shoulder, a drift towards the back
+    # edge), which one intercept per band would take for a shift.
+    own = [robust_line(u[code == j], v[code == j]) for j in range(big.size)]
+    angles = np.array([f.angle_deg for f in own])
+    ses = np.array([f.se_deg for f in own])
+    if ses.max() > MAX_PART_SE_DEG or np.ptp(angles) > MAX_PART_Z * np.hypot(*np.sort(ses)[-2:]):
+        return fl
+    # (relative to the band holding most of the window: the drawn line stays on it)
+    ref = int(np.argmax([np.sum(code == j) for j in range(big.size)]))
+    shift = np.zeros(fl.u.size)
+    for j, b in enumerate(big):
+        shift[band == b] = offsets[j] - offsets[ref]
+    # A shift that is there explains the outline: one line through it shifted lies closer
+    # (0.4-0.7 of the scatter on independent scenes 54, 67, 98, 111). A dent of the outline
+    # beside the back edge taken for one does not (bench 20146: 1.17, and 1.9 deg off).
+    traced, shifted = robust_line(fl.u[sel], fl.v[sel]), robust_line(fl.u[sel], (fl.v - shift)[sel])
+    if shifted.rms_px > MAX_SHIFTED_RMS * traced.rms_px:
+        return fl
+    # (its window stays where the outline as traced sets it: ``vs`` unshifted)
+    return replace(fl, v=fl.v - shift, shift=shift, shift_se_deg=se_deg)
+
+
 def _fit_flank(fl: Flank, fit_range, o, limits, height, px, to_img, grain_px=None):
     """The line of one flank: ``(result or None, reason refused or None, warnings,
     the flank's points left out of the fit as stretches off its line, or None)``."""
@@ -1202,12 +1277,20 @@ def _fit_flank(fl: Flank, fit_range, o, limits, height, px, to_img, grain_px=Non
     if sel.sum() < 3:
         return None, (f"the {fl.side} flank has only {int(sel.sum())} contour points between "
                       f"{lo:.0%} and {hi:.0%} of its height"), warnings, None
-    if grain_px:
-        # A stretch traced on something else (a shadow's rim, a band edge) is left out.
-        fit = line_clear_of_excursions(fl.u[sel], fl.v[sel], 1.5 * grain_px,
-                                       int(round(2 * grain_px)))
-    else:
-        fit = robust_line(fl.u[sel], fl.v[sel])
+
+    def line(v):
+        if grain_px:
+            # A stretch traced on something else (a shadow's rim, a band edge) is left out.
+            return line_clear_of_excursions(fl.u[sel], v[sel], 1.5 * grain_px,
+                                            int(round(2 * grain_px)))
+        return robust_line(fl.u[sel], v[sel])
+
+    fit = line(fl.v)
+    if fl.shift is not None:
+        # Shifted onto one line across bands: its slope no surer than read within them,
+        # nor than the outline as traced (a shift must not make an outline scattered by
+        # the heap's likeness to the table look certain).
+        fit.se_deg = max(fit.se_deg, fl.shift_se_deg, line(fl.v + fl.shift).se_deg)
     reason, w = check_flank(fl.side, fit, fl.span, limits)
     warnings += w
     if reason:
@@ -1243,6 +1326,7 @@ def _fit_flank(fl: Flank, fit_range, o, limits, height, px, to_img, grain_px=Non
     u_ends = (v_ends - fit.intercept) / fit.slope
     xi, yi = to_img(u_ends, v_ends)
     toe_x, toe_y = to_img(fl.toe_u, fl.bed_v)
+    band_shift = 0.0 if fl.shift is None else -float(fl.shift[np.argmax(np.abs(fl.shift))])
     res = FlankResult(
         side=fl.side, deg=abs(fit.angle_deg),
         se_deg=float(np.hypot(fit.se_deg, outline_floor_deg(height))), fit_se_deg=fit.se_deg,
@@ -1251,7 +1335,7 @@ def _fit_flank(fl: Flank, fit_range, o, limits, height, px, to_img, grain_px=Non
         line_px=((float(xi[0]), float(yi[0])), (float(xi[1]), float(yi[1]))),
         curvature_deg=curv["delta_deg"], curvature_t=curv["t"], curved=curved,
         segments=segments, toe_px=(float(toe_x), float(toe_y)), bed_height_px=fl.bed_v * px,
-        left_out_px=left_out_px, fitted_share=fitted)
+        left_out_px=left_out_px, fitted_share=fitted, band_shift_px=band_shift * px)
     return res, None, warnings, excluded
 
 
